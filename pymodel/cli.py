@@ -1,0 +1,229 @@
+"""The `game` command: fit maps, inspect the numeric spec, calibrate, benchmark."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import spec
+from .io import InputError
+
+
+def _positive_int(s: str) -> int:
+    try:
+        v = int(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {s!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0: {v}")
+    return v
+
+
+def load_input(args) -> np.ndarray:
+    from . import io, scenes
+
+    if args.scene:
+        pts = scenes.load_scene(args.scene, n_target=args.n, seed=args.seed)
+    else:
+        path = Path(args.input)
+        if path.suffix.lower() == ".png":
+            if not args.camera:
+                raise InputError(f"{path}: a depth PNG needs --camera camera.txt (fx fy cx cy depth_scale)")
+            cam = io.read_tum_camera(args.camera)
+            pts = io.depth_to_cloud(path, cam["fx"], cam["fy"], cam["cx"], cam["cy"], cam["depth_scale"])
+        else:
+            pts = io.load_cloud(path, drop_invalid=args.drop_invalid)
+        if args.n:
+            pts = io.voxel_downsample_to(pts, args.n)
+    return io.check_points(pts)
+
+
+def validate_fit(args, n_points: int) -> None:
+    kmax = spec.k_max()
+    if not 1 <= args.k <= kmax:
+        raise InputError(f"K must be in 1..{kmax}, got {args.k}")
+    if n_points > spec.n_max():
+        raise InputError(f"N = {n_points} exceeds the supported maximum {spec.n_max()} (use --n to filter)")
+    if args.k > n_points:
+        raise InputError(f"K = {args.k} exceeds the number of points N = {n_points}")
+    if args.km_iters + args.em_iters == 0:
+        raise InputError("nothing to do: --km-iters and --em-iters are both 0")
+    pr = spec.preset(args.preset)
+    if args.backend == "fixed" and pr.is_float:
+        raise InputError(f"preset {pr.name} is the float preset; use --backend float")
+
+
+def cmd_fit(args) -> int:
+    from tqdm import tqdm
+
+    from . import fixed, float_ref, io
+    from .plot import plot_map
+
+    pts = load_input(args)
+    validate_fit(args, pts.shape[0])
+    total = args.km_iters + args.em_iters
+    bar = tqdm(total=total, desc=f"{args.backend} K={args.k} N={pts.shape[0]}", unit="pass",
+               disable=args.quiet or None)
+    t0 = time.perf_counter()
+    if args.backend == "float":
+        res = float_ref.fit(pts, args.k, args.km_iters, args.em_iters, tol=args.tol, progress=bar.update)
+        preset_name = "exp1"
+        extra = {}
+    else:
+        res = fixed.fit(pts, args.k, args.preset, args.km_iters, args.em_iters, tol=args.tol,
+                        progress=bar.update)
+        preset_name = spec.preset(args.preset).name
+        g = res.grid
+        extra = {"grid": {"offset_m": list(g.offset), "fl_z": g.fl, "bw_z": g.bw, "lsb_m": g.lsb_m},
+                 "z_saturated": res.extra["z_saturated"]}
+    wall = time.perf_counter() - t0
+    bar.close()
+    report = {
+        "backend": args.backend,
+        "preset": preset_name,
+        "input": args.scene and f"scene:{args.scene}" or str(args.input),
+        "n_points": int(pts.shape[0]),
+        "k": args.k,
+        "passes": {"km": res.algs.count("km"), "em": res.algs.count("em")},
+        "algs": res.algs,
+        "loglik": res.loglik,
+        "final_loglik": res.loglik[-1],
+        "dropped_points": res.dropped,
+        "empty_components": res.empty,
+        "live_components": int((res.params.pi > 0).sum()),
+        "wall_s": round(wall, 3),
+        **extra,
+    }
+    io.write_gmm(args.out, res.params)
+    if args.report:
+        io.atomic_write(args.report, json.dumps(report, indent=2) + "\n")
+    if args.plot:
+        plot_map(args.plot, pts, res.params,
+                 title=f"{report['input']}: {args.backend} {preset_name}, K={args.k}, N={pts.shape[0]}")
+    if not args.quiet:
+        print(f"{args.backend}/{preset_name}: N={pts.shape[0]} K={args.k} passes km={report['passes']['km']} "
+              f"em={report['passes']['em']} loglik={report['final_loglik']:.4f} "
+              f"dropped(last)={res.dropped[-1]} live={report['live_components']} wall={wall:.1f}s")
+        print(f"wrote {args.out}" + (f", {args.report}" if args.report else "")
+              + (f", {args.plot}" if args.plot else ""))
+    return 0
+
+
+def cmd_spec(args) -> int:
+    if args.verilog:
+        sys.stdout.write(spec.verilog_header(args.verilog))
+    elif args.phi_hex:
+        sys.stdout.write(spec.phi_lut_hex(args.phi_hex))
+    elif args.json:
+        print(json.dumps(spec.preset(args.json).as_dict(), indent=2))
+    elif args.check_docs:
+        text = Path(args.check_docs).read_text()
+        table = spec.markdown_table()
+        if table not in text:
+            print(f"{args.check_docs}: the derived-format table is out of date; paste `game spec --markdown`",
+                  file=sys.stderr)
+            return 1
+        print(f"{args.check_docs}: derived-format table matches spec.json")
+    else:
+        print(spec.markdown_table())
+    return 0
+
+
+def cmd_calibrate(args) -> int:
+    from . import calibrate, scenes
+
+    pts = scenes.load_scene(args.scene, n_target=args.n, seed=args.seed)
+    names = [args.preset] if args.preset else spec.fixed_preset_names()
+    rows = []
+    for name in names:
+        r = calibrate.calibrate_g(pts, args.k, name, em_iters=args.em_iters)
+        rows.append(r)
+        print(f"{name}: g_frac by Eq. 10 = {r['g_frac_eq10']} (spec: {r['g_frac_spec']}), "
+              f"{r['values']} values, median g {r['g_median']:.3g}, max {r['g_max']:.3g}")
+    if args.out:
+        from .io import atomic_write
+
+        atomic_write(args.out, json.dumps(rows, indent=2) + "\n")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from .bench import run_bench
+
+    return run_bench(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="game", description="GAME: GMM mapping engine (models, PS, tools)")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+
+    f = sub.add_parser("fit", help="build a GMM map from a point cloud or a named scene")
+    src = f.add_mutually_exclusive_group(required=True)
+    src.add_argument("input", nargs="?", help="point cloud (.ply .pcd .xyz .pts) or TUM depth .png")
+    src.add_argument("--scene", help="named scene: room, blobs, bunny, tum-fr3, pcl-office")
+    f.add_argument("--k", type=int, required=True, help="number of components (1..128)")
+    f.add_argument("--n", type=_positive_int, default=None, help="voxel-filter to about N points")
+    f.add_argument("--backend", choices=["float", "fixed"], default="fixed")
+    f.add_argument("--preset", default=None, help="fixed-point preset exp2..exp6 (default exp5)")
+    f.add_argument("--km-iters", type=_positive_int, default=10)
+    f.add_argument("--em-iters", type=_positive_int, default=25)
+    f.add_argument("--tol", type=float, default=None, help="stop EM when mean log-likelihood changes < TOL")
+    f.add_argument("--camera", help="intrinsics file for a depth PNG (TUM camera.txt format)")
+    f.add_argument("--drop-invalid", action="store_true", help="drop NaN/inf points instead of failing")
+    f.add_argument("--seed", type=int, default=0, help="seed of synthetic scenes")
+    f.add_argument("--out", required=True, help="map file (.gmm, CSV)")
+    f.add_argument("--report", help="JSON report")
+    f.add_argument("--plot", help="PNG plot")
+    f.add_argument("--quiet", action="store_true")
+    f.set_defaults(func=cmd_fit)
+
+    s = sub.add_parser("spec", help="print the numeric spec (derived table, Verilog params, phi LUT)")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--markdown", action="store_true", help="derived-format table (default)")
+    g.add_argument("--verilog", metavar="PRESET", help="Verilog localparams of a preset")
+    g.add_argument("--phi-hex", metavar="PRESET", help="$readmemh image of the phi LUT")
+    g.add_argument("--json", metavar="PRESET", help="all fields of a preset as JSON")
+    g.add_argument("--check-docs", metavar="FILE", help="fail if FILE lacks the current table")
+    s.set_defaults(func=cmd_spec)
+
+    c = sub.add_parser("calibrate", help="Eq. 10 choice of g's fractional length on a scene")
+    c.add_argument("--scene", default="room")
+    c.add_argument("--n", type=_positive_int, default=90_000)
+    c.add_argument("--k", type=int, default=128)
+    c.add_argument("--preset", default=None)
+    c.add_argument("--em-iters", type=_positive_int, default=25)
+    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--out")
+    c.set_defaults(func=cmd_calibrate)
+
+    b = sub.add_parser("bench", help="frame time of the models vs scikit-learn (medians, ratios)")
+    b.add_argument("--n", type=_positive_int, default=90_000)
+    b.add_argument("--k", type=int, default=128)
+    b.add_argument("--repeats", type=int, default=3)
+    b.add_argument("--km-iters", type=_positive_int, default=10)
+    b.add_argument("--em-iters", type=_positive_int, default=25)
+    b.add_argument("--out", default="out/bench.json")
+    b.set_defaults(func=cmd_bench)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    try:
+        return args.func(args)
+    except InputError as exc:
+        print(f"game: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyError as exc:  # unknown preset
+        print(f"game: error: {exc.args[0]}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

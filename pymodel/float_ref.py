@@ -1,0 +1,149 @@
+"""Float64 reference of the paper's Algorithm 3 (K-means initialisation, then EM).
+
+Vectorised in chunks of points: memory is O(chunk * K), never O(N * K).
+Units are the caller's (metres for clouds); nothing here is quantised.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .update import Params, update_params
+
+CHUNK = 8192
+LOG_2PI = float(np.log(2.0 * np.pi))
+REG_COVAR = 1e-6  # m^2, scikit-learn's default reg_covar
+
+
+def initial_means(points: np.ndarray, k: int) -> np.ndarray:
+    """Alg. 3 line 1: K means sampled at equal intervals (index floor(j*N/K)) from the cloud."""
+    n = points.shape[0]
+    idx = (np.arange(k, dtype=np.int64) * n) // k
+    return np.asarray(points, np.float64)[idx].copy()
+
+
+def kmeans_params(mu: np.ndarray) -> Params:
+    """Alg. 3 line 2: equal weights, identity covariance."""
+    k = mu.shape[0]
+    return Params(pi=np.full(k, 1.0 / k), mu=mu.astype(np.float64), var=np.ones((k, 3)))
+
+
+def _chunks(n: int, chunk: int):
+    for s in range(0, n, chunk):
+        yield s, min(n, s + chunk)
+
+
+def log_weighted_densities(x: np.ndarray, p: Params) -> np.ndarray:
+    """log(pi_k N(x | mu_k, diag var_k)) for a chunk: (C, K). Empty components give -inf."""
+    with np.errstate(divide="ignore"):
+        logpi = np.log(p.pi)
+    prec = 1.0 / p.var
+    # sum_d (x_d - mu_d)^2 / var_d, expanded to keep it a matmul
+    maha = (x * x) @ prec.T - 2.0 * x @ (p.mu * prec).T + np.sum(p.mu * p.mu * prec, axis=1)
+    lognorm = -0.5 * (3 * LOG_2PI + np.sum(np.log(p.var), axis=1))
+    return logpi + lognorm - 0.5 * maha
+
+
+def _logsumexp(a: np.ndarray) -> np.ndarray:
+    m = np.max(a, axis=1, keepdims=True)
+    m = np.where(np.isfinite(m), m, 0.0)
+    return (m + np.log(np.sum(np.exp(a - m), axis=1, keepdims=True)))[:, 0]
+
+
+def loglik(points: np.ndarray, p: Params, chunk: int = CHUNK) -> float:
+    """Mean log-likelihood per point."""
+    x = np.asarray(points, np.float64)
+    tot = 0.0
+    for s, e in _chunks(x.shape[0], chunk):
+        tot += float(_logsumexp(log_weighted_densities(x[s:e], p)).sum())
+    return tot / x.shape[0]
+
+
+def em_stats(points: np.ndarray, p: Params, chunk: int = CHUNK):
+    """One EM pass (Alg. 1 lines 3-14): eta (K,), rho (K,3), tau (K,3) and the mean log-likelihood."""
+    x = np.asarray(points, np.float64)
+    k = p.k
+    eta = np.zeros(k)
+    rho = np.zeros((k, 3))
+    tau = np.zeros((k, 3))
+    ll = 0.0
+    for s, e in _chunks(x.shape[0], chunk):
+        xc = x[s:e]
+        lw = log_weighted_densities(xc, p)
+        lse = _logsumexp(lw)
+        ll += float(lse.sum())
+        r = np.exp(lw - lse[:, None])
+        eta += r.sum(axis=0)
+        rho += r.T @ xc
+        tau += r.T @ (xc * xc)
+    return eta, rho, tau, ll / x.shape[0]
+
+
+def km_stats(points: np.ndarray, mu: np.ndarray, chunk: int = CHUNK):
+    """One K-means pass (Alg. 2 lines 3-10): nearest centre (ties to the lowest index)."""
+    x = np.asarray(points, np.float64)
+    k = mu.shape[0]
+    eta = np.zeros(k)
+    rho = np.zeros((k, 3))
+    tau = np.zeros((k, 3))
+    for s, e in _chunks(x.shape[0], chunk):
+        xc = x[s:e]
+        d2 = ((xc[:, None, :] - mu[None, :, :]) ** 2).sum(axis=2)
+        lab = np.argmin(d2, axis=1)
+        eta += np.bincount(lab, minlength=k)
+        for d in range(3):
+            rho[:, d] += np.bincount(lab, weights=xc[:, d], minlength=k)
+            tau[:, d] += np.bincount(lab, weights=xc[:, d] ** 2, minlength=k)
+    return eta, rho, tau
+
+
+@dataclass
+class FitResult:
+    params: Params
+    algs: list[str] = field(default_factory=list)  # "km" / "em" per pass
+    loglik: list[float] = field(default_factory=list)  # mean LL of the parameters after each pass
+    empty: list[int] = field(default_factory=list)  # empty components after each pass
+    dropped: list[int] = field(default_factory=list)  # points that contributed nothing (fixed only)
+    extra: dict = field(default_factory=dict)
+
+
+def fit(
+    points: np.ndarray,
+    k: int,
+    km_iters: int = 10,
+    em_iters: int = 25,
+    tol: float | None = None,
+    reg: float = REG_COVAR,
+    chunk: int = CHUNK,
+    track_ll: bool = True,
+    progress=None,
+) -> FitResult:
+    """Algorithm 3. ``tol``: stop EM when the mean log-likelihood changes by less than tol."""
+    x = np.asarray(points, np.float64)
+    p = kmeans_params(initial_means(x, k))
+    res = FitResult(params=p)
+    for _ in range(km_iters):
+        eta, rho, tau = km_stats(x, p.mu, chunk)
+        p, empty = update_params(eta, rho, tau, p, unit=1.0, reg=reg)
+        res.algs.append("km")
+        res.loglik.append(loglik(x, p, chunk) if track_ll else float("nan"))
+        res.empty.append(int(empty.sum()))
+        res.dropped.append(0)
+        if progress:
+            progress()
+    for _ in range(em_iters):
+        eta, rho, tau, _ll_in = em_stats(x, p, chunk)
+        p, empty = update_params(eta, rho, tau, p, unit=1.0, reg=reg)
+        res.algs.append("em")
+        res.loglik.append(loglik(x, p, chunk) if track_ll else float("nan"))
+        res.empty.append(int(empty.sum()))
+        res.dropped.append(0)
+        if progress:
+            progress()
+        if tol is not None and len(res.loglik) >= 2 and res.algs[-2] == "em":
+            if abs(res.loglik[-1] - res.loglik[-2]) < tol:
+                break
+    res.params = p
+    return res

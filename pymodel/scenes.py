@@ -1,0 +1,158 @@
+"""Deterministic synthetic scenes, generated in code.
+
+room   an indoor room (floor, ceiling, four walls, boxes) seen by a simulated
+       640x480 depth camera (ray casting against axis-aligned boxes, depth noise
+       growing with range like a structured-light sensor), voxel-filtered to ~N points.
+blobs  Gaussian blobs with known parameters, for tests.
+nav    see the navigation work; not here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .update import Params
+
+# Room: x in [0, 6], y in [0, 5], z (up) in [0, 2.8] metres.
+ROOM_LO = np.array([0.0, 0.0, 0.0])
+ROOM_HI = np.array([6.0, 5.0, 2.8])
+# Furniture as (lo, hi) boxes.
+BOXES = [
+    ((3.6, 1.2, 0.0), (4.6, 2.0, 0.75)),  # table
+    ((4.9, 3.4, 0.0), (5.8, 4.9, 1.9)),  # cupboard
+    ((2.0, 3.6, 0.0), (2.6, 4.2, 0.45)),  # crate
+    ((1.2, 0.3, 0.0), (2.2, 0.9, 1.1)),  # shelf
+    ((3.0, 2.8, 0.0), (3.4, 3.2, 1.4)),  # column-like box
+]
+CAMERA = dict(width=640, height=480, fx=525.0, fy=525.0, cx=319.5, cy=239.5, max_range=8.0)
+
+
+def _look_at(eye: np.ndarray, target: np.ndarray, up=np.array([0.0, 0.0, 1.0])) -> np.ndarray:
+    """Rotation camera->world for a camera (x right, y down, z forward) looking at target."""
+    f = target - eye
+    f /= np.linalg.norm(f)
+    r = np.cross(f, up)
+    r /= np.linalg.norm(r)
+    d = np.cross(f, r)
+    return np.stack([r, d, f], axis=1)
+
+
+def _ray_box(o: np.ndarray, dirs: np.ndarray, lo: np.ndarray, hi: np.ndarray):
+    """Slab test: entry and exit distances (M,) of rays o + t*dirs against one box."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / dirs
+        t1 = (lo - o) * inv
+        t2 = (hi - o) * inv
+    tmin = np.nanmax(np.minimum(t1, t2), axis=1)
+    tmax = np.nanmin(np.maximum(t1, t2), axis=1)
+    return tmin, tmax
+
+
+def depth_camera_room(
+    eye=(0.4, 0.4, 1.5), target=(4.5, 3.5, 0.8), noise=0.0015, seed: int = 0, stride: int = 1
+) -> np.ndarray:
+    """Points (M,3) in metres, world frame, seen from ``eye``; deterministic for a seed."""
+    cam = CAMERA
+    rng = np.random.default_rng(seed)
+    eye = np.asarray(eye, np.float64)
+    rot = _look_at(eye, np.asarray(target, np.float64))
+    v, u = np.mgrid[0 : cam["height"] : stride, 0 : cam["width"] : stride]
+    rays_c = np.stack(
+        [(u.ravel() - cam["cx"]) / cam["fx"], (v.ravel() - cam["cy"]) / cam["fy"], np.ones(u.size)], axis=1
+    )
+    dirs = rays_c @ rot.T  # not normalised: t is then depth along the optical axis
+    # inside of the room: the exit distance
+    _, t_room = _ray_box(eye, dirs, ROOM_LO, ROOM_HI)
+    t = t_room.copy()
+    for lo, hi in BOXES:
+        tmin, tmax = _ray_box(eye, dirs, np.asarray(lo), np.asarray(hi))
+        hit = (tmax >= tmin) & (tmin > 0)
+        t = np.where(hit & (tmin < t), tmin, t)
+    ok = (t > 0.3) & (t < cam["max_range"])
+    t = t[ok]
+    # structured-light depth noise: sigma ~ noise * depth^2
+    t = t + rng.normal(0.0, 1.0, t.shape) * noise * t * t
+    return eye + dirs[ok] * t[:, None]
+
+
+def room(n_target: int = 90_000, seed: int = 0) -> np.ndarray:
+    """The default scene: the depth-camera room voxel-filtered to about ``n_target`` points."""
+    from .io import voxel_downsample_to
+
+    pts = depth_camera_room(seed=seed)
+    return voxel_downsample_to(pts, n_target)
+
+
+@dataclass
+class Blobs:
+    points: np.ndarray
+    truth: Params
+    labels: np.ndarray
+
+
+def blobs(k: int = 4, n: int = 4000, seed: int = 0, spread: float = 2.0) -> Blobs:
+    """k well-separated axis-aligned Gaussian blobs with known weights, means and variances (metres)."""
+    rng = np.random.default_rng(seed)
+    mu = rng.uniform(-spread, spread, size=(k, 3))
+    # keep centres apart: push along a lattice if two are too close
+    for i in range(k):
+        mu[i] += np.array([i % 2, (i // 2) % 2, (i // 4) % 2]) * spread
+    sig = rng.uniform(0.05, 0.2, size=(k, 3))
+    w = rng.uniform(0.5, 1.5, size=k)
+    w /= w.sum()
+    counts = rng.multinomial(n, w)
+    lab = np.repeat(np.arange(k), counts)
+    pts = mu[lab] + rng.normal(size=(n, 3)) * sig[lab]
+    perm = rng.permutation(n)
+    return Blobs(points=pts[perm], truth=Params(pi=counts / n, mu=mu, var=sig**2), labels=lab[perm])
+
+
+SCENES = {"room": room}
+
+
+# ------------------------------------------------------------------ real data (../shared/data)
+def shared_data_dir() -> "Path | None":
+    """``$GAME_SHARED_DATA``, else ``../shared/data`` beside the repository, if it exists."""
+    import os
+    from pathlib import Path
+
+    env = os.environ.get("GAME_SHARED_DATA")
+    cands = [Path(env)] if env else []
+    repo = Path(__file__).resolve().parent.parent
+    cands += [repo.parent / "shared" / "data", Path.cwd().parent / "shared" / "data"]
+    for c in cands:
+        if c.is_dir():
+            return c
+    return None
+
+
+DATA_SCENES = {
+    "bunny": "stanford_bunny/reconstruction/bun_zipper.ply",
+    "tum-fr3": "tum_rgbd/fr3_long_office_household",
+    "pcl-office": "pcl_indoor_depth/office1.pcd",
+}
+
+
+def load_scene(name: str, n_target: int | None = None, seed: int = 0) -> np.ndarray:
+    """A named scene in metres: 'room', 'blobs', or a real one from ../shared/data."""
+    from .io import InputError, depth_to_cloud, load_cloud, read_tum_camera, voxel_downsample_to
+
+    if name == "room":
+        return room(n_target or 90_000, seed=seed)
+    if name == "blobs":
+        return blobs(k=8, n=n_target or 8000, seed=seed).points
+    if name not in DATA_SCENES:
+        raise InputError(f"unknown scene {name!r}; choose one of room, blobs, {', '.join(DATA_SCENES)}")
+    root = shared_data_dir()
+    if root is None:
+        raise InputError(f"scene {name!r} needs ../shared/data (or $GAME_SHARED_DATA); not found")
+    path = root / DATA_SCENES[name]
+    if name == "tum-fr3":
+        cam = read_tum_camera(path / "camera.txt")
+        first = sorted((path / "depth").glob("*.png"))[0]
+        pts = depth_to_cloud(first, cam["fx"], cam["fy"], cam["cx"], cam["cy"], cam["depth_scale"])
+    else:
+        pts = load_cloud(path, drop_invalid=True)
+    return voxel_downsample_to(pts, n_target) if n_target else pts

@@ -1,0 +1,296 @@
+"""The numeric specification, read from ``spec.json`` (the one source of truth).
+
+:func:`preset` returns a :class:`Preset` whose fields are the primary widths of
+Table I plus every derived shift, width and layout size the model, the PS and the
+RTL use. docs/numerics.md explains each; ``game spec --markdown`` prints the table
+that the doc embeds and a test checks that the two agree.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from functools import lru_cache
+from importlib import resources
+
+import numpy as np
+
+
+@lru_cache(maxsize=1)
+def raw() -> dict:
+    with resources.files("pymodel").joinpath("spec.json").open("r", encoding="utf-8") as f:
+        return json.load(f)
+
+
+def k_max() -> int:
+    return int(raw()["limits"]["k_max"])
+
+
+def n_max() -> int:
+    return 1 << int(raw()["limits"]["log2_n_max"])
+
+
+def preset_names() -> list[str]:
+    return list(raw()["presets"])
+
+
+def fixed_preset_names() -> list[str]:
+    return [n for n, p in raw()["presets"].items() if not p["float"]]
+
+
+@dataclass(frozen=True)
+class Preset:
+    """All widths (bw_*), fractional lengths (f_*) and shifts (sh_*) of one preset."""
+
+    name: str
+    paper: str
+    is_float: bool
+    # primary widths (Table I)
+    bw_z: int = 0
+    bw_pi: int = 0
+    bw_mu: int = 0
+    bw_rstd: int = 0
+    bw_g: int = 0
+    bw_r: int = 0
+    f_g: int = 0
+    # common widths
+    bw_u: int = 16
+    f_u: int = 11
+    bw_phi: int = 16
+    f_phi: int = 17
+    lut_index_frac: int = 6
+    lut_size: int = 512
+    bw_Phi: int = 16
+    f_Phi: int = 19
+    bw_A: int = 32
+    bw_s: int = 24
+    bw_recip: int = 16
+    bw_stat: int = 64
+    log2_n_max: int = 20
+    k_max: int = 128
+    # derived
+    sh_mu: int = 0
+    f_rstd: int = 0
+    sh_u: int = 0
+    sh_lut: int = 0
+    sh_A: int = 0
+    f_A: int = 0
+    sh_g: int = 0
+    r_one: int = 0
+    w_max: int = 0
+    rstd_max: int = 0
+    g_max: int = 0
+    u_max: int = 0
+    bw_d: int = 0
+    bw_dist: int = 0
+    acc_eta: int = 0
+    acc_rho: int = 0
+    acc_tau: int = 0
+    sh_tau: int = 0
+    point_elem_bytes: int = 0
+    param_elem_bytes: int = 0
+    extra: dict = field(default_factory=dict, compare=False, hash=False)
+
+    # sizes of the DDR blocks -------------------------------------------------
+    @property
+    def point_bytes(self) -> int:
+        return 4 * self.point_elem_bytes
+
+    @property
+    def param_bytes(self) -> int:
+        return 8 * self.param_elem_bytes
+
+    stat_record_bytes = 64
+
+    def stats_block_bytes(self, k: int) -> int:
+        return (k + 1) * self.stat_record_bytes
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d.pop("extra")
+        return d
+
+
+def _derive(name: str, p: dict) -> Preset:
+    lim = raw()["limits"]
+    com = raw()["common"]
+    if p["float"]:
+        return Preset(name=name, paper=p["paper"], is_float=True)
+    bw_z, bw_pi, bw_mu, bw_rstd, bw_g, bw_r = (p[k] for k in ("z", "pi", "mu", "rstd", "g", "r"))
+    if bw_mu > bw_z:
+        raise ValueError(f"{name}: mean width {bw_mu} > point width {bw_z} is not supported")
+    L = int(lim["log2_n_max"])
+    f_u = com["u"]["frac"]
+    f_phi = com["phi"]["frac"]
+    f_Phi = com["Phi"]["frac"]
+    if f_Phi != 3 * f_phi - 2 * com["phi"]["bw"]:
+        raise ValueError("Phi.frac must equal 3*phi.frac - 2*phi.bw (two products, each >> phi.bw)")
+    lut_frac = com["phi_lut"]["index_frac"]
+    lut_size = com["phi_lut"]["size"]
+    # RStd is 1/sigma in 1/(grid unit); its LSB is chosen so that the largest code
+    # means sigma = 0.5 unit of an 8-bit grid, whatever the point width.
+    f_rstd = bw_rstd - 1 + (bw_z - 8)
+    bw_A = com["A"]["bw"]
+    sh_A = max(0, bw_pi + 3 * bw_rstd - bw_A)
+    f_A = bw_pi + 3 * f_rstd - sh_A
+    f_g = int(p["g_frac"])
+    sh_g = f_A + f_Phi - f_g
+    acc_tau_full = bw_r + 2 * bw_z - 2 + L  # unsigned bits of sum r*z^2
+    stat_bw = com["stat"]["bw"]
+    sh_tau = max(0, acc_tau_full - (stat_bw - 1))
+    pr = Preset(
+        name=name,
+        paper=p["paper"],
+        is_float=False,
+        bw_z=bw_z,
+        bw_pi=bw_pi,
+        bw_mu=bw_mu,
+        bw_rstd=bw_rstd,
+        bw_g=bw_g,
+        bw_r=bw_r,
+        f_g=f_g,
+        bw_u=com["u"]["bw"],
+        f_u=f_u,
+        bw_phi=com["phi"]["bw"],
+        f_phi=f_phi,
+        lut_index_frac=lut_frac,
+        lut_size=lut_size,
+        bw_Phi=com["Phi"]["bw"],
+        f_Phi=f_Phi,
+        bw_A=bw_A,
+        bw_s=com["s"]["bw"],
+        bw_recip=com["recip"]["bw"],
+        bw_stat=stat_bw,
+        log2_n_max=L,
+        k_max=int(lim["k_max"]),
+        sh_mu=bw_z - bw_mu,
+        f_rstd=f_rstd,
+        sh_u=f_rstd - f_u,
+        sh_lut=f_u - lut_frac,
+        sh_A=sh_A,
+        f_A=f_A,
+        sh_g=sh_g,
+        r_one=(1 << bw_r) - 1,
+        w_max=(1 << bw_pi) - 1,
+        rstd_max=(1 << bw_rstd) - 1,
+        g_max=(1 << bw_g) - 1,
+        u_max=(1 << (com["u"]["bw"] - 1)) - 1,
+        bw_d=bw_z + 1,
+        bw_dist=2 * (bw_z + 1) + 2,
+        acc_eta=bw_r + L,
+        acc_rho=bw_r + bw_z + L,
+        acc_tau=acc_tau_full - sh_tau,
+        sh_tau=sh_tau,
+        point_elem_bytes=1 if bw_z <= 8 else 2,
+        param_elem_bytes=1 if max(bw_mu, bw_rstd, bw_pi) <= 8 else 2,
+    )
+    _check(pr)
+    return pr
+
+
+def _check(p: Preset) -> None:
+    """Static proofs the spec relies on; a spec edit that breaks one fails loudly."""
+    if p.bw_s < p.bw_g + math.ceil(math.log2(p.k_max)):
+        raise ValueError(f"{p.name}: s ({p.bw_s} bits) can overflow summing {p.k_max} g's of {p.bw_g} bits")
+    if p.bw_r > p.bw_recip:
+        raise ValueError(f"{p.name}: r wider than the reciprocal")
+    if p.lut_size << p.sh_lut > p.u_max + 1:
+        raise ValueError(f"{p.name}: phi LUT covers more than the |u| range")
+    if p.sh_g < 0:
+        raise ValueError(f"{p.name}: g_frac {p.f_g} exceeds the product's fraction {p.f_A + p.f_Phi}")
+    if max(p.acc_eta, p.acc_rho, p.acc_tau) > p.bw_stat - 1:
+        raise ValueError(f"{p.name}: an accumulator does not fit a signed {p.bw_stat}-bit word")
+    # products the model forms in int64 (and the RTL in DSPs)
+    if p.bw_A + p.bw_Phi > 63 or p.bw_d + p.bw_rstd > 63:
+        raise ValueError(f"{p.name}: an intermediate product exceeds 63 bits")
+
+
+@lru_cache(maxsize=None)
+def preset(name: str | None = None) -> Preset:
+    name = (name or raw()["default_preset"]).lower()
+    presets = raw()["presets"]
+    if name not in presets:
+        raise KeyError(f"unknown preset {name!r}; choose one of {', '.join(presets)}")
+    return _derive(name, presets[name])
+
+
+@lru_cache(maxsize=None)
+def phi_lut(name: str | None = None) -> np.ndarray:
+    """phi LUT contents: PHI[i] = min(round(phi((i + 0.5) * 2^-index_frac) * 2^f_phi), 2^bw_phi - 1).
+
+    Entry i covers |u| in [i, i+1) * 2^-index_frac (the index truncates), so the
+    table holds phi at bin centres. Indices >= size read 0.
+    """
+    p = preset(name)
+    i = np.arange(p.lut_size, dtype=np.float64)
+    u = (i + 0.5) * 2.0 ** (-p.lut_index_frac)
+    phi = np.exp(-0.5 * u * u) / math.sqrt(2.0 * math.pi)
+    v = np.floor(phi * 2.0**p.f_phi + 0.5)
+    return np.minimum(v, (1 << p.bw_phi) - 1).astype(np.int64)
+
+
+# ------------------------------------------------------------------ generators
+_TABLE_ROWS = [
+    ("bw_z", "z (point coordinate), signed"),
+    ("bw_mu", "mu (mean), signed"),
+    ("sh_mu", "mu LSB = 2^sh_mu grid units"),
+    ("bw_rstd", "RStd = 1/sigma, unsigned"),
+    ("f_rstd", "RStd fraction (1/grid unit)"),
+    ("bw_pi", "W (weight, pi / max pi), unsigned"),
+    ("bw_u", "u (|u| uses bw_u-1 bits), unsigned"),
+    ("f_u", "u fraction"),
+    ("sh_u", "u = round(|d|*RStd >> sh_u)"),
+    ("bw_phi", "phi(u), unsigned"),
+    ("f_phi", "phi fraction"),
+    ("f_Phi", "Phi = phi0*phi1*phi2 fraction"),
+    ("sh_A", "A = round(W*R0*R1*R2 >> sh_A)"),
+    ("f_A", "A fraction"),
+    ("bw_g", "g, unsigned"),
+    ("f_g", "g fraction"),
+    ("sh_g", "g = round(A*Phi >> sh_g)"),
+    ("bw_s", "s = sum g, unsigned"),
+    ("bw_r", "r, unsigned (fraction bw_r)"),
+    ("r_one", "r code for 1 (K-means one-hot, EM saturation)"),
+    ("bw_dist", "K-means squared distance, unsigned"),
+    ("acc_eta", "eta accumulator bits (N <= 2^20)"),
+    ("acc_rho", "rho accumulator bits, signed"),
+    ("acc_tau", "tau accumulator bits"),
+    ("sh_tau", "tau term pre-shift (r*z^2 >> sh_tau)"),
+    ("point_bytes", "bytes per point record"),
+    ("param_bytes", "bytes per parameter record"),
+]
+
+
+def markdown_table() -> str:
+    names = fixed_preset_names()
+    ps = [preset(n) for n in names]
+    lines = ["| quantity | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
+    for attr, label in _TABLE_ROWS:
+        vals = [str(getattr(p, attr)) for p in ps]
+        lines.append(f"| `{attr}`: {label} | " + " | ".join(vals) + " |")
+    return "\n".join(lines)
+
+
+def verilog_header(name: str | None = None) -> str:
+    """Verilog localparams for one preset (include inside a module)."""
+    p = preset(name)
+    if p.is_float:
+        raise ValueError("the float preset has no RTL")
+    keys = [
+        "bw_z", "bw_pi", "bw_mu", "bw_rstd", "bw_g", "bw_r", "bw_u", "f_u", "bw_phi", "bw_Phi",
+        "bw_A", "bw_s", "bw_recip", "sh_mu", "f_rstd", "sh_u", "sh_lut", "sh_A", "sh_g", "r_one",
+        "bw_d", "bw_dist", "acc_eta", "acc_rho", "acc_tau", "sh_tau", "lut_size", "log2_n_max", "k_max",
+    ]
+    out = [f"// Generated by `game spec --verilog {p.name}` from pymodel/spec.json: do not edit.",
+           f"// Preset {p.name}: {p.paper}"]
+    for k in keys:
+        out.append(f"localparam integer {k.upper()} = {getattr(p, k)};")
+    return "\n".join(out) + "\n"
+
+
+def phi_lut_hex(name: str | None = None) -> str:
+    """$readmemh image of the phi LUT."""
+    p = preset(name)
+    digits = (p.bw_phi + 3) // 4
+    return "\n".join(f"{int(v):0{digits}x}" for v in phi_lut(name)) + "\n"
