@@ -141,10 +141,16 @@ def cmd_calibrate(args) -> int:
     names = [args.preset] if args.preset else spec.fixed_preset_names()
     rows = []
     for name in names:
-        r = calibrate.calibrate_g(pts, args.k, name, em_iters=args.em_iters)
+        if args.rules:
+            r = calibrate.study_g_rules(pts, args.k, name, em_iters=args.em_iters)
+            print(f"{args.scene} N={pts.shape[0]} K={args.k} {name}: final loglik - float ("
+                  + ", ".join(f"{rule} {r[rule]['dloglik']:+.3f}" for rule in calibrate.RULES) + ")",
+                  flush=True)
+        else:
+            r = calibrate.calibrate_g(pts, args.k, name, em_iters=args.em_iters)
+            print(f"{name}: g_frac by Eq. 10 = {r['g_frac_eq10']} (spec: {r['g_frac_spec']}), "
+                  f"{r['values']} values, median g {r['g_median']:.3g}, max {r['g_max']:.3g}", flush=True)
         rows.append(r)
-        print(f"{name}: g_frac by Eq. 10 = {r['g_frac_eq10']} (spec: {r['g_frac_spec']}), "
-              f"{r['values']} values, median g {r['g_median']:.3g}, max {r['g_max']:.3g}")
     if args.out:
         from .io import atomic_write
 
@@ -198,6 +204,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--preset", default=None)
     c.add_argument("--em-iters", type=_positive_int, default=25)
     c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--rules", action="store_true", help="compare the per-pass g_frac rules instead")
     c.add_argument("--out")
     c.set_defaults(func=cmd_calibrate)
 

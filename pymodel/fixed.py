@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import float_ref
-from .quant import Grid, code_range, round_half_up
+from .quant import Grid, choose_fl, code_range, round_half_up
 from .spec import Preset, phi_lut, preset
 from .update import Params, update_params
 
@@ -47,6 +47,7 @@ class FixedParams:
     mu: np.ndarray
     rstd: np.ndarray
     w: np.ndarray
+    g_frac: int | None = None  # fractional length of g for this pass (None: the preset's)
 
     @property
     def k(self) -> int:
@@ -108,7 +109,8 @@ def calprob_em(pr: Preset, z: np.ndarray, params: FixedParams, amp: np.ndarray |
     phi = lut[a >> pr.sh_lut]  # 0 beyond the table
     p1 = rshift_round(phi[:, :, 0] * phi[:, :, 1], pr.bw_phi)
     big_phi = rshift_round(p1 * phi[:, :, 2], pr.bw_phi)  # fraction f_Phi
-    g = rshift_round(amp[None, :] * big_phi, pr.sh_g)
+    f_g = pr.f_g if params.g_frac is None else params.g_frac
+    g = rshift_round(amp[None, :] * big_phi, pr.f_A + pr.f_Phi - f_g)
     return np.minimum(g, pr.g_max)
 
 
@@ -200,11 +202,13 @@ def stats_to_params(pr: Preset, st: Stats, prev: Params, reg_grid: float) -> tup
     )
 
 
-def quantize_params(pr: Preset, p: Params, empty: np.ndarray | None = None) -> FixedParams:
+def quantize_params(pr: Preset, p: Params, empty: np.ndarray | None = None,
+                    g_rule: str = "sigma1") -> FixedParams:
     """Float parameters (grid units) -> parameter block codes.
 
     mu: round(mu / 2^sh_mu), saturated; RStd: round(2^f_rstd / sigma) in [1, rstd_max];
-    W: round(pi / max(pi) * w_max) in [1, w_max] for live components, 0 for empty ones.
+    W: round(pi / max(pi) * w_max) in [1, w_max] for live components, 0 for empty ones;
+    g_frac: :func:`choose_g_frac`.
     """
     if empty is None:
         empty = p.pi <= 0
@@ -219,7 +223,42 @@ def quantize_params(pr: Preset, p: Params, empty: np.ndarray | None = None) -> F
     if np.any(live):
         pmax = p.pi[live].max()
         w[live] = np.clip(round_half_up(p.pi[live] / pmax * pr.w_max), 1, pr.w_max).astype(np.int64)
-    return FixedParams(mu=mu, rstd=rstd, w=w)
+    fp = FixedParams(mu=mu, rstd=rstd, w=w)
+    fp.g_frac = choose_g_frac(pr, fp, g_rule)
+    return fp
+
+
+def g_frac_range(pr: Preset) -> tuple[int, int]:
+    """Legal g fractional lengths: the shift sh_g = f_A + f_Phi - g_frac stays in [0, bw_A + bw_Phi - 1]."""
+    top = pr.f_A + pr.f_Phi
+    return top - (pr.bw_A + pr.bw_Phi - 1), top
+
+
+def g_probe_values(pr: Preset, fp: FixedParams, u_probe: int) -> np.ndarray:
+    """Real value of g that each live component gives a point at |u| = u_probe on every axis."""
+    lut = phi_lut(pr.name)
+    ph = int(lut[u_probe << pr.lut_index_frac]) if u_probe < pr.lut_size >> pr.lut_index_frac else 0
+    big = int(rshift_round(rshift_round(ph * ph, pr.bw_phi) * ph, pr.bw_phi))
+    amp = amplitude(pr, fp).astype(np.float64)
+    vals = amp * big * 2.0 ** (-(pr.f_A + pr.f_Phi))
+    return vals[(fp.w > 0) & (vals > 0)]
+
+
+def choose_g_frac(pr: Preset, fp: FixedParams, rule: str = "sigma1") -> int:
+    """The PS's per-pass choice of g's fractional length (register G_SHIFT = f_A + f_Phi - g_frac).
+
+    sigma1 (the spec's rule): Eq. 10 over the g each live component gives a point one
+    standard deviation away on every axis. peak: the same at the centre. preset: the
+    fixed value in spec.json (what a design without the register would use).
+    """
+    if rule == "preset":
+        return pr.f_g
+    u = {"sigma1": 1, "peak": 0}[rule]
+    vals = g_probe_values(pr, fp, u)
+    if vals.size == 0:
+        return pr.f_g
+    lo, hi = g_frac_range(pr)
+    return choose_fl(vals, pr.bw_g, signed=False, candidates=range(lo, hi + 1))
 
 
 def km_fixed_params(pr: Preset, mu_grid: np.ndarray) -> FixedParams:
@@ -251,6 +290,7 @@ def fit(
     chunk: int = CHUNK,
     keep_stats: bool = False,
     track_ll: bool = True,
+    g_rule: str = "sigma1",
     progress=None,
 ) -> FixedFit:
     """Algorithm 3 on the integer model, with the PS steps in float64.
@@ -287,14 +327,14 @@ def fit(
         p, empty = stats_to_params(pr, st, p, reg_grid)
         record("km", st, empty)
         last = i == km_iters - 1
-        hw = quantize_params(pr, p, empty) if last else km_fixed_params(pr, p.mu)
+        hw = quantize_params(pr, p, empty, g_rule) if last else km_fixed_params(pr, p.mu)
     if km_iters == 0:
-        hw = quantize_params(pr, p)
+        hw = quantize_params(pr, p, g_rule=g_rule)
     for _ in range(em_iters):
         st = run_pass(pr, z, hw, "em", chunk)
         p, empty = stats_to_params(pr, st, p, reg_grid)
         record("em", st, empty)
-        hw = quantize_params(pr, p, empty)
+        hw = quantize_params(pr, p, empty, g_rule)
         if tol is not None and len(res.loglik) >= 2 and res.algs[-2] == "em":
             if abs(res.loglik[-1] - res.loglik[-2]) < tol:
                 break

@@ -92,21 +92,38 @@ class Blobs:
     labels: np.ndarray
 
 
-def blobs(k: int = 4, n: int = 4000, seed: int = 0, spread: float = 2.0) -> Blobs:
-    """k well-separated axis-aligned Gaussian blobs with known weights, means and variances (metres)."""
+def blobs(k: int = 4, n: int = 4000, seed: int = 0, spread: float = 2.0, shuffle: bool = True,
+          equal: bool = False) -> Blobs:
+    """k axis-aligned Gaussian blobs with known weights, means and variances (metres).
+
+    Centres are at least 12 of the largest sigma apart (rejection sampling), so the
+    blobs are well separated. ``shuffle=False`` keeps the points grouped by blob (and with
+    ``equal=True`` every blob has n // k points), so that equal-interval sampling of the
+    initial means takes one point from each blob.
+    """
     rng = np.random.default_rng(seed)
-    mu = rng.uniform(-spread, spread, size=(k, 3))
-    # keep centres apart: push along a lattice if two are too close
-    for i in range(k):
-        mu[i] += np.array([i % 2, (i // 2) % 2, (i // 4) % 2]) * spread
     sig = rng.uniform(0.05, 0.2, size=(k, 3))
-    w = rng.uniform(0.5, 1.5, size=k)
-    w /= w.sum()
-    counts = rng.multinomial(n, w)
+    mu = np.zeros((k, 3))
+    for i in range(k):
+        for _ in range(10_000):
+            c = rng.uniform(-spread, spread, size=3)
+            if i == 0 or np.min(np.linalg.norm(mu[:i] - c, axis=1)) > 12 * 0.2:
+                break
+        else:  # pragma: no cover - only for absurd k / spread
+            raise ValueError(f"cannot place {k} separated blobs in +-{spread} m")
+        mu[i] = c
+    if equal:
+        counts = np.full(k, n // k)
+        counts[: n - counts.sum()] += 1
+    else:
+        w = rng.uniform(0.5, 1.5, size=k)
+        counts = rng.multinomial(n, w / w.sum())
     lab = np.repeat(np.arange(k), counts)
     pts = mu[lab] + rng.normal(size=(n, 3)) * sig[lab]
-    perm = rng.permutation(n)
-    return Blobs(points=pts[perm], truth=Params(pi=counts / n, mu=mu, var=sig**2), labels=lab[perm])
+    if shuffle:
+        perm = rng.permutation(n)
+        pts, lab = pts[perm], lab[perm]
+    return Blobs(points=pts, truth=Params(pi=counts / n, mu=mu, var=sig**2), labels=lab)
 
 
 SCENES = {"room": room}
