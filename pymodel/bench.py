@@ -22,6 +22,34 @@ def _time(fn, repeats: int) -> list[float]:
     return out
 
 
+def _memory(k: int) -> dict:
+    """Peak traced memory of one EM pass at N ~ 300K: bounded by the chunk, not by N x K."""
+    import tracemalloc
+
+    from . import fixed, float_ref, scenes
+    from .quant import Grid
+
+    pts = scenes.depth_camera_room()  # unfiltered: ~300K points
+    n = int(pts.shape[0])
+    p = float_ref.kmeans_params(float_ref.initial_means(pts, k))
+    pr = fixed.preset("exp5")
+    grid = Grid.fit(pts, pr.bw_z)
+    z = grid.quantize_points(pts)
+    hw = fixed.quantize_params(pr, float_ref.kmeans_params(float_ref.initial_means(z.astype(float), k)))
+    out = {"n_points": n, "k": k, "n_x_k_float64_mib": n * k * 8 / 2**20}
+    for name, fn in (("float_ref_em_pass", lambda: float_ref.em_stats(pts, p)),
+                     ("fixed_exp5_em_pass", lambda: fixed.run_pass(pr, z, hw, "em"))):
+        tracemalloc.start()
+        fn()
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        out[name + "_peak_mib"] = peak / 2**20
+    print(f"memory: one EM pass at N={n}, K={k}: float_ref peak {out['float_ref_em_pass_peak_mib']:.0f} MiB, "
+          f"fixed peak {out['fixed_exp5_em_pass_peak_mib']:.0f} MiB "
+          f"(an N x K float64 array would be {out['n_x_k_float64_mib']:.0f} MiB)", flush=True)
+    return out
+
+
 def run_bench(args) -> int:
     from sklearn.cluster import KMeans
     from sklearn.exceptions import ConvergenceWarning
@@ -59,7 +87,8 @@ def run_bench(args) -> int:
     print(f"\nframe: N={pts.shape[0]} K={k} passes {km} K-means + {em} EM; ratios to scikit-learn (same run):")
     for name, r in rows.items():
         print(f"  {name:12s} {r['ratio_vs_sklearn']:6.2f} x")
-    report = {"n_points": int(pts.shape[0]), "k": k, "km_iters": km, "em_iters": em,
+    mem = _memory(k)
+    report = {"memory": mem, "n_points": int(pts.shape[0]), "k": k, "km_iters": km, "em_iters": em,
               "repeats": args.repeats, "machine": platform.platform(), "cpu_count": __import__("os").cpu_count(),
               "numpy": np.__version__, "results": rows}
     atomic_write(args.out, json.dumps(report, indent=2) + "\n")

@@ -40,7 +40,7 @@ def calibrate_g(points_m: np.ndarray, k: int, preset_name: str, n_sample: int = 
     rng = np.random.default_rng(seed)
     idx = rng.choice(z.shape[0], size=min(n_sample, z.shape[0]), replace=False)
     vals = []
-    for alg, hw in zip(res.algs, res.params_hw):
+    for alg, hw in zip(res.algs, res.params_hw, strict=True):
         if alg == "em":
             g = g_real(pr, z[idx], hw)
             vals.append(g[g > 0])

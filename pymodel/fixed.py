@@ -78,7 +78,7 @@ class Stats:
         out = []
         for name in ("eta", "rho", "tau"):
             a, b = getattr(self, name), getattr(other, name)
-            for idx in zip(*np.nonzero(a != b)):
+            for idx in zip(*np.nonzero(a != b), strict=True):
                 out.append(f"component {idx[0]} {name}{list(idx[1:]) or ''}: {a[idx]} != {b[idx]}")
         for name in ("dropped", "points"):
             if getattr(self, name) != getattr(other, name):

@@ -20,7 +20,8 @@ def plot_map(path, points: np.ndarray, p: Params, title: str = "", max_points: i
     pts = points if points.shape[0] <= max_points else points[rng.choice(points.shape[0], max_points, False)]
     live = p.pi > 0
     fig, axes = plt.subplots(1, 3, figsize=(15, 5))
-    for ax, (i, j, lab) in zip(axes, [(0, 1, "top (x-y)"), (0, 2, "front (x-z)"), (1, 2, "side (y-z)")]):
+    for ax, (i, j, lab) in zip(axes, [(0, 1, "top (x-y)"), (0, 2, "front (x-z)"), (1, 2, "side (y-z)")],
+                              strict=True):
         ax.scatter(pts[:, i], pts[:, j], s=0.2, c="0.6", rasterized=True)
         for k in np.nonzero(live)[0]:
             w, h = 4.0 * np.sqrt(p.var[k, i]), 4.0 * np.sqrt(p.var[k, j])

@@ -9,7 +9,9 @@ nav    see the navigation work; not here.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -29,11 +31,11 @@ BOXES = [
 CAMERA = dict(width=640, height=480, fx=525.0, fy=525.0, cx=319.5, cy=239.5, max_range=8.0)
 
 
-def _look_at(eye: np.ndarray, target: np.ndarray, up=np.array([0.0, 0.0, 1.0])) -> np.ndarray:
+def _look_at(eye: np.ndarray, target: np.ndarray, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     """Rotation camera->world for a camera (x right, y down, z forward) looking at target."""
     f = target - eye
     f /= np.linalg.norm(f)
-    r = np.cross(f, up)
+    r = np.cross(f, np.asarray(up, np.float64))
     r /= np.linalg.norm(r)
     d = np.cross(f, r)
     return np.stack([r, d, f], axis=1)
@@ -130,11 +132,8 @@ SCENES = {"room": room}
 
 
 # ------------------------------------------------------------------ real data (../shared/data)
-def shared_data_dir() -> "Path | None":
+def shared_data_dir() -> Path | None:
     """``$GAME_SHARED_DATA``, else ``../shared/data`` beside the repository, if it exists."""
-    import os
-    from pathlib import Path
-
     env = os.environ.get("GAME_SHARED_DATA")
     cands = [Path(env)] if env else []
     repo = Path(__file__).resolve().parent.parent

@@ -50,7 +50,7 @@ def test_rshift_round_matches_python(rng):
     for sh in (0, 1, 5, 17):
         assert fixed.rshift_round(x, sh).tolist() == [scalar_ref.rnd(int(v), sh) for v in x]
     shs = rng.integers(0, 30, 500)
-    assert fixed.rshift_round(x, shs).tolist() == [scalar_ref.rnd(int(v), int(s)) for v, s in zip(x, shs)]
+    assert fixed.rshift_round(x, shs).tolist() == [scalar_ref.rnd(int(v), int(s)) for v, s in zip(x, shs, strict=True)]
     assert fixed.rshift_round(np.array([3]), -2).tolist() == [12]
 
 
@@ -132,7 +132,7 @@ def test_chunking_is_exact(room_small):
     pr = spec.preset("exp5")
     res = fixed.fit(room_small, 16, "exp5", 2, 2, keep_stats=True, track_ll=False)
     z = res.grid.quantize_points(room_small)
-    for st, hw, alg in zip(res.stats, res.params_hw, res.algs):
+    for st, hw, alg in zip(res.stats, res.params_hw, res.algs, strict=True):
         assert fixed.run_pass(pr, z, hw, alg, chunk=1000).equal(st)
 
 

@@ -67,7 +67,7 @@ def test_recovers_known_blobs():
     assert np.allclose(res.params.var[order], b.truth.var, rtol=0.15)
     assert np.allclose(res.params.pi[order], b.truth.pi, atol=0.01)
     # EM never decreases the likelihood (up to round-off)
-    em = [ll for a, ll in zip(res.algs, res.loglik) if a == "em"]
+    em = [ll for a, ll in zip(res.algs, res.loglik, strict=True) if a == "em"]
     assert np.all(np.diff(em) > -1e-9)
 
 
