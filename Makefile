@@ -9,15 +9,16 @@ PYTHON ?= python3
 VENV := .venv
 VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.setup-stamp
-APT_PKGS := iverilog yosys libusb-1.0-0 libgomp1
+# open3d links libusb, libGL, libEGL (and X11 through them); a minimal Debian lacks them.
+APT_PKGS := iverilog yosys libusb-1.0-0 libgomp1 libgl1 libegl1
 OUT := out
 # pytest workers: the machines have 2 cores
 JOBS ?= 2
 
 # Simulator environment exported by the helper (only once the venv exists).
-SIMENV = $(if $(wildcard $(VPY)),$(shell $(VPY) -m pymodel.simenv --shell 2>/dev/null),)
+SIMENV = $(shell $(VPY) -m pymodel.simenv --shell)
 
-.PHONY: help setup test test-fast lint run bench clean distclean spec-check
+.PHONY: help setup system-packages test lint run bench clean distclean spec-check
 
 help:
 	@echo "make setup   - install system packages (apt-get), the venv and pinned Python packages"
@@ -30,10 +31,11 @@ help:
 # ---------------------------------------------------------------- setup
 # Idempotent: apt-get only for what is missing, pip only when pyproject.toml
 # changed since the last successful run.
-setup: $(STAMP)
+setup: system-packages $(STAMP)
 	@$(VPY) -m pymodel.simenv --check
 
-$(STAMP): pyproject.toml
+# dpkg -s is cheap, so the system check always runs; apt-get only for what is missing.
+system-packages:
 	@missing=""; \
 	for p in $(APT_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
 	$(PYTHON) -c 'import ensurepip, venv' >/dev/null 2>&1 || missing="$$missing python3-venv"; \
@@ -43,6 +45,8 @@ $(STAMP): pyproject.toml
 	  $$SUDO apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
 	fi
+
+$(STAMP): pyproject.toml
 	@[ -x $(VPY) ] || $(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install -q -e .
 	@touch $(STAMP)
@@ -53,6 +57,7 @@ test: setup
 
 lint: setup
 	@$(SIMENV) $(VPY) -m pymodel.simenv --lint rtl
+	@$(SIMENV) $(VPY) -m pymodel.simenv --lint tests/toolchain
 	$(VENV)/bin/ruff check pymodel tests
 
 spec-check: setup

@@ -109,9 +109,17 @@ def calprob_em(pr: Preset, z: np.ndarray, params: FixedParams, amp: np.ndarray |
     phi = lut[a >> pr.sh_lut]  # 0 beyond the table
     p1 = rshift_round(phi[:, :, 0] * phi[:, :, 1], pr.bw_phi)
     big_phi = rshift_round(p1 * phi[:, :, 2], pr.bw_phi)  # fraction f_Phi
-    f_g = pr.f_g if params.g_frac is None else params.g_frac
-    g = rshift_round(amp[None, :] * big_phi, pr.f_A + pr.f_Phi - f_g)
+    g = rshift_round(amp[None, :] * big_phi, g_shift(pr, params))
     return np.minimum(g, pr.g_max)
+
+
+def g_shift(pr: Preset, params: FixedParams) -> int:
+    """The G_SHIFT register value for a pass: sh_g = f_A + f_Phi - g_frac, in [0, sh_g_max]."""
+    f_g = pr.f_g if params.g_frac is None else params.g_frac
+    sh = pr.f_A + pr.f_Phi - f_g
+    if not 0 <= sh <= pr.sh_g_max:
+        raise ValueError(f"g_frac {f_g} gives G_SHIFT {sh}, outside 0..{pr.sh_g_max}")
+    return sh
 
 
 def calprob_km(pr: Preset, z: np.ndarray, mu: np.ndarray) -> np.ndarray:
