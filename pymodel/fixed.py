@@ -315,36 +315,21 @@ def fit(
     z = grid.quantize_points(x)
     reg_grid = reg * 2.0 ** (2 * grid.fl)
     p = float_ref.kmeans_params(float_ref.initial_means(z.astype(np.float64), k))
-    hw = km_fixed_params(pr, p.mu)
+    hw = km_fixed_params(pr, p.mu) if km_iters else quantize_params(pr, p, g_rule=g_rule)
     res = FixedFit(params=p, grid=grid)
     res.extra["z_saturated"] = grid.saturated(x)
 
-    def record(alg: str, st: Stats, empty: np.ndarray):
-        res.algs.append(alg)
-        res.empty.append(int(empty.sum()))
-        res.dropped.append(st.dropped)
-        res.loglik.append(float_ref.loglik(x, to_metres(grid, p)) if track_ll else float("nan"))
+    for i, alg in enumerate(["km"] * km_iters + ["em"] * em_iters):
+        st = run_pass(pr, z, hw, alg, chunk)
+        p, empty = stats_to_params(pr, st, p, reg_grid)
         if keep_stats:
             res.stats.append(st)
             res.params_hw.append(hw)
-        if progress:
-            progress()
-
-    for i in range(km_iters):
-        st = run_pass(pr, z, hw, "km", chunk)
-        p, empty = stats_to_params(pr, st, p, reg_grid)
-        record("km", st, empty)
-        last = i == km_iters - 1
-        hw = quantize_params(pr, p, empty, g_rule) if last else km_fixed_params(pr, p.mu)
-    if km_iters == 0:
-        hw = quantize_params(pr, p, g_rule=g_rule)
-    for _ in range(em_iters):
-        st = run_pass(pr, z, hw, "em", chunk)
-        p, empty = stats_to_params(pr, st, p, reg_grid)
-        record("em", st, empty)
-        hw = quantize_params(pr, p, empty, g_rule)
-        if tol is not None and len(res.loglik) >= 2 and res.algs[-2] == "em":
-            if abs(res.loglik[-1] - res.loglik[-2]) < tol:
-                break
+        ll = float_ref.loglik(x, to_metres(grid, p)) if track_ll else float("nan")
+        res.record(alg, ll, empty, st.dropped, progress)
+        if res.converged(tol):
+            break
+        # the next pass: means only while K-means goes on, the full parameters for EM (Alg. 3)
+        hw = km_fixed_params(pr, p.mu) if i + 1 < km_iters else quantize_params(pr, p, empty, g_rule)
     res.params = to_metres(grid, p)
     return res

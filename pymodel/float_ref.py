@@ -108,6 +108,20 @@ class FitResult:
     dropped: list[int] = field(default_factory=list)  # points that contributed nothing (fixed only)
     extra: dict = field(default_factory=dict)
 
+    def record(self, alg: str, ll: float, empty: np.ndarray, dropped: int, progress=None) -> None:
+        """Book-keeping after one pass."""
+        self.algs.append(alg)
+        self.loglik.append(ll)
+        self.empty.append(int(np.sum(empty)))
+        self.dropped.append(int(dropped))
+        if progress:
+            progress()
+
+    def converged(self, tol: float | None) -> bool:
+        """True when the last two passes were EM and the log-likelihood moved by less than tol."""
+        return (tol is not None and len(self.loglik) >= 2 and self.algs[-2:] == ["em", "em"]
+                and abs(self.loglik[-1] - self.loglik[-2]) < tol)
+
 
 def fit(
     points: np.ndarray,
@@ -124,26 +138,14 @@ def fit(
     x = np.asarray(points, np.float64)
     p = kmeans_params(initial_means(x, k))
     res = FitResult(params=p)
-    for _ in range(km_iters):
-        eta, rho, tau = km_stats(x, p.mu, chunk)
+    for alg in ["km"] * km_iters + ["em"] * em_iters:
+        if alg == "km":
+            eta, rho, tau = km_stats(x, p.mu, chunk)
+        else:
+            eta, rho, tau, _ = em_stats(x, p, chunk)
         p, empty = update_params(eta, rho, tau, p, unit=1.0, reg=reg)
-        res.algs.append("km")
-        res.loglik.append(loglik(x, p, chunk) if track_ll else float("nan"))
-        res.empty.append(int(empty.sum()))
-        res.dropped.append(0)
-        if progress:
-            progress()
-    for _ in range(em_iters):
-        eta, rho, tau, _ll_in = em_stats(x, p, chunk)
-        p, empty = update_params(eta, rho, tau, p, unit=1.0, reg=reg)
-        res.algs.append("em")
-        res.loglik.append(loglik(x, p, chunk) if track_ll else float("nan"))
-        res.empty.append(int(empty.sum()))
-        res.dropped.append(0)
-        if progress:
-            progress()
-        if tol is not None and len(res.loglik) >= 2 and res.algs[-2] == "em":
-            if abs(res.loglik[-1] - res.loglik[-2]) < tol:
-                break
+        res.record(alg, loglik(x, p, chunk) if track_ll else float("nan"), empty, 0, progress)
+        if res.converged(tol):
+            break
     res.params = p
     return res
