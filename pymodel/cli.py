@@ -99,7 +99,8 @@ def cmd_fit(args) -> int:
         "wall_s": round(wall, 3),
         **extra,
     }
-    io.write_gmm(args.out, res.params)
+    if args.out:
+        io.write_gmm(args.out, res.params)
     if args.report:
         io.atomic_write(args.report, json.dumps(report, indent=2) + "\n")
     if args.plot:
@@ -109,8 +110,9 @@ def cmd_fit(args) -> int:
         print(f"{args.backend}/{preset_name}: N={pts.shape[0]} K={args.k} passes km={report['passes']['km']} "
               f"em={report['passes']['em']} loglik={report['final_loglik']:.4f} "
               f"dropped(last)={res.dropped[-1]} live={report['live_components']} wall={wall:.1f}s")
-        print(f"wrote {args.out}" + (f", {args.report}" if args.report else "")
-              + (f", {args.plot}" if args.plot else ""))
+        written = [f for f in (args.out, args.report, args.plot) if f]
+        if written:
+            print("wrote " + ", ".join(written))
     return 0
 
 
@@ -182,7 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--camera", help="intrinsics file for a depth PNG (TUM camera.txt format)")
     f.add_argument("--drop-invalid", action="store_true", help="drop NaN/inf points instead of failing")
     f.add_argument("--seed", type=int, default=0, help="seed of synthetic scenes")
-    f.add_argument("--out", required=True, help="map file (.gmm, CSV)")
+    f.add_argument("--out", help="map file (.gmm, CSV); without it no map is written")
     f.add_argument("--report", help="JSON report")
     f.add_argument("--plot", help="PNG plot")
     f.add_argument("--quiet", action="store_true")

@@ -86,6 +86,15 @@ def test_bad_input_one_line_exit_2_no_output(tmp_path, capsys):
         assert not list(tmp_path.glob(".*.gmm.*")), name  # no temporary left behind
 
 
+def test_fit_without_map_file_writes_only_the_report(tmp_path, capsys, monkeypatch):
+    """The issue's acceptance command has no --out: game fit --scene ... --report r.json."""
+    monkeypatch.chdir(tmp_path)
+    rc, out, _ = run(["fit", "--scene", "blobs", "--n", "1000", "--k", "4", "--backend", "fixed",
+                      "--km-iters", "1", "--em-iters", "1", "--report", "r.json"], capsys)
+    assert rc == 0 and sorted(p.name for p in tmp_path.iterdir()) == ["r.json"]
+    assert json.loads((tmp_path / "r.json").read_text())["k"] == 4
+
+
 def test_console_script_exit_status(tmp_path):
     game = [sys.executable, "-m", "pymodel.cli"]
     r = subprocess.run(game + ["fit", "--scene", "blobs", "--k", "0", "--out", str(tmp_path / "x.gmm")],
