@@ -160,6 +160,62 @@ def cmd_calibrate(args) -> int:
     return 0
 
 
+def cmd_register(args) -> int:
+    from . import register
+
+    src, tgt = register.Mixture.from_file(args.source), register.Mixture.from_file(args.target)
+    init = register.read_transform(args.init) if args.init else None
+    r = register.register(src, tgt, init=init, isoplanar=not args.no_isoplanar)
+    np.savetxt(sys.stdout, r.T, fmt="%.9f")
+    print(f"score {r.score:.6f}  iterations {r.iterations}  {'converged' if r.success else 'NOT converged'}")
+    if args.out:
+        from .io import atomic_write
+
+        atomic_write(args.out, "\n".join(" ".join(f"{v:.9f}" for v in row) for row in r.T) + "\n")
+    return 0 if r.success else 1
+
+
+def cmd_table1(args) -> int:
+    from . import experiments as ex
+    from . import scenes
+    from .io import InputError, load_cloud, voxel_downsample_to
+
+    root = scenes.shared_data_dir()
+    if root is None:
+        raise InputError("game table1 needs the Stanford Bunny in ../shared/data (or $GAME_SHARED_DATA)")
+    bunny = root / "stanford_bunny"
+    pts = load_cloud(bunny / "reconstruction" / "bun_zipper.ply")
+    trials, k, km, em, pair_trials = args.trials, args.k, args.km_iters, args.em_iters, args.pair_trials
+    if args.quick:
+        pts = voxel_downsample_to(pts, 4000)
+        trials, k, km, em, pair_trials = min(trials, 2), min(k, 16), 3, 5, 1
+    presets = args.presets.split(",") if args.presets else spec.preset_names()
+    for p in presets:
+        spec.preset(p)
+    out = Path(args.out_dir)
+    errs = ex.table1(pts, k, trials, presets, args.seed, km, em, processes=args.jobs)
+    summ = ex.summarise(errs)
+    title = f"Table I: bunny N={pts.shape[0]} K={k}, {trials} trials (+-15 deg, +-5 cm), seed {args.seed}"
+    text = ex.markdown(summ, title)
+    res = {"protocol": {"n_points": int(pts.shape[0]), "k": k, "trials": trials, "seed": args.seed,
+                        "km_iters": km, "em_iters": em}, "summary": summ, "errors": errs}
+    if pair_trials:
+        pair_root = bunny if (bunny / "data" / "bun045.ply").exists() else None
+        if pair_root is not None:
+            perrs = ex.scan_pair_errors(pair_root, k, presets, pair_trials, args.seed + 1, km, em)
+            psum = ex.summarise(perrs)
+            text += "\n\n" + ex.markdown(psum, f"Real scans bun045 -> bun000 (partial overlap), K={k}, "
+                                          f"{pair_trials} starts at the ground truth perturbed by up to "
+                                          f"+-{ex.PAIR_PERTURB[0]:g} deg, +-{ex.PAIR_PERTURB[1] * 100:g} cm")
+            res["scan_pair"] = {"summary": psum, "errors": perrs}
+    print(text)
+    ex.write_json(out / "table1.json", res)
+    ex.plot_errors(out / "table1.png", errs, title)
+    (out / "table1.md").write_text(text + "\n")
+    print(f"wrote {out / 'table1.json'}, {out / 'table1.md'}, {out / 'table1.png'}")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from .bench import run_bench
 
@@ -209,6 +265,27 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--rules", action="store_true", help="compare the per-pass g_frac rules instead")
     c.add_argument("--out")
     c.set_defaults(func=cmd_calibrate)
+
+    r = sub.add_parser("register", help="D2D registration of two .gmm maps: prints the 4x4 transform")
+    r.add_argument("source", help="map to move (.gmm)")
+    r.add_argument("target", help="map to move it onto (.gmm)")
+    r.add_argument("--init", help="initial 4x4 transform (text, 4 rows of 4 numbers)")
+    r.add_argument("--no-isoplanar", action="store_true", help="skip the isoplanar first stage")
+    r.add_argument("--out", help="also write the transform here")
+    r.set_defaults(func=cmd_register)
+
+    t = sub.add_parser("table1", help="the paper's Table I: registration error per preset on the bunny")
+    t.add_argument("--quick", action="store_true", help="a small, fast version (tests)")
+    t.add_argument("--trials", type=_positive_int, default=100)
+    t.add_argument("--pair-trials", type=_positive_int, default=10, help="starts for the real scan pair")
+    t.add_argument("--k", type=int, default=64)
+    t.add_argument("--km-iters", type=_positive_int, default=10)
+    t.add_argument("--em-iters", type=_positive_int, default=25)
+    t.add_argument("--presets", help="comma-separated (default: exp1..exp6)")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--jobs", type=int, default=2, help="worker processes")
+    t.add_argument("--out-dir", default="out")
+    t.set_defaults(func=cmd_table1)
 
     b = sub.add_parser("bench", help="frame time of the models vs scikit-learn (medians, ratios)")
     b.add_argument("--n", type=_positive_int, default=90_000)

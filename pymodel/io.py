@@ -150,7 +150,8 @@ def write_gmm(path: str | os.PathLike, p: Params) -> None:
     atomic_write(path, "\n".join(",".join(f"{v:.9g}" for v in row) for row in rows) + "\n")
 
 
-def read_gmm(path: str | os.PathLike) -> Params:
+def read_gmm_full(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Any .gmm (full covariances allowed): weights (K,), means (K,3), covariances (K,3,3)."""
     p = Path(path)
     if not p.is_file():
         raise InputError(f"{p}: no such file")
@@ -158,13 +159,25 @@ def read_gmm(path: str | os.PathLike) -> Params:
         rows = np.loadtxt(p, delimiter=",", ndmin=2)
     except ValueError as exc:
         raise InputError(f"{p}: not a .gmm file ({exc})") from None
-    if rows.shape[1] != 13 or rows.shape[0] == 0:
+    if rows.ndim != 2 or rows.shape[0] == 0 or rows.shape[1] != 13:
         raise InputError(f"{p}: expected rows of 13 values (mean 3, covariance 9, weight), got {rows.shape}")
     if not np.all(np.isfinite(rows)):
         raise InputError(f"{p}: NaN or inf in the map")
     cov = rows[:, 3:12].reshape(-1, 3, 3)
-    return Params(pi=rows[:, 12].copy(), mu=rows[:, :3].copy(), var=np.stack(
-        [cov[:, 0, 0], cov[:, 1, 1], cov[:, 2, 2]], axis=1))
+    if not np.allclose(cov, cov.transpose(0, 2, 1), rtol=1e-6, atol=1e-12):
+        raise InputError(f"{p}: a covariance is not symmetric")
+    if np.any(rows[:, 12] < 0) or rows[:, 12].sum() <= 0:
+        raise InputError(f"{p}: weights must be >= 0 and not all 0")
+    return rows[:, 12].copy(), rows[:, :3].copy(), cov
+
+
+def read_gmm(path: str | os.PathLike) -> Params:
+    """A diagonal-covariance .gmm (what GAME writes); full covariances are an error here."""
+    w, mu, cov = read_gmm_full(path)
+    off = cov - cov * np.eye(3)
+    if np.any(np.abs(off) > 1e-12 * np.abs(cov).max()):
+        raise InputError(f"{path}: the map has full covariances; GAME's maps are diagonal")
+    return Params(pi=w, mu=mu, var=np.stack([cov[:, 0, 0], cov[:, 1, 1], cov[:, 2, 2]], axis=1))
 
 
 def atomic_write(path: str | os.PathLike, text: str | bytes) -> None:

@@ -1,0 +1,180 @@
+"""The paper's Table I on the Stanford Bunny: registration error of maps built with each
+fixed-point preset (docs/results.md has the protocol and the numbers).
+
+Protocol (``table1``): for each trial, a rigid transform with rotations uniform in +-15 deg
+about each axis (x, y, z Euler angles) and translations uniform in +-5 cm per axis; the
+bunny is transformed *and its points shuffled* (so the map of the moved cloud starts its
+K-means from other points: with the original order the two maps would be copies and the
+experiment would measure nothing); a K = 64 map of the moved cloud is registered (D2D,
+from the identity) onto the map of the original; errors are the geodesic angle (deg) and
+the translation distance (mm) between the estimate and the truth. Every preset sees the
+same transforms and permutations (one seed).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from . import fixed, float_ref, register, spec
+from .update import Params
+
+PAPER_TABLE1 = {  # rotation (deg), translation (mm): Table I of the paper
+    "exp1": (0.432, 0.526), "exp2": (0.434, 0.528), "exp3": (0.641, 0.67),
+    "exp4": (0.453, 0.569), "exp5": (0.462, 0.587), "exp6": (0.61, 0.655),
+}
+
+
+def fit_map(points: np.ndarray, k: int, preset_name: str, km_iters: int = 10, em_iters: int = 25) -> Params:
+    """A map in metres with the float reference (exp1) or the bit-exact model (exp2..exp6)."""
+    if spec.preset(preset_name).is_float:
+        return float_ref.fit(points, k, km_iters, em_iters, track_ll=False).params
+    return fixed.fit(points, k, preset_name, km_iters, em_iters, track_ll=False).params
+
+
+def random_transform(rng: np.random.Generator, max_deg: float = 15.0, max_t: float = 0.05) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_euler("xyz", rng.uniform(-max_deg, max_deg, 3), degrees=True).as_matrix()
+    T[:3, 3] = rng.uniform(-max_t, max_t, 3)
+    return T
+
+
+def apply(T: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    return pts @ T[:3, :3].T + T[:3, 3]
+
+
+@dataclass
+class Trial:
+    T: np.ndarray
+    perm: np.ndarray
+
+
+def make_trials(n_points: int, trials: int, seed: int) -> list[Trial]:
+    rng = np.random.default_rng(seed)
+    return [Trial(T=random_transform(rng), perm=rng.permutation(n_points)) for _ in range(trials)]
+
+
+def _run_one(job):
+    pts, k, preset_name, km, em, ref_map, trial = job
+    moved = apply(trial.T, pts)[trial.perm]
+    m = fit_map(moved, k, preset_name, km, em)
+    r = register.register(ref_map, m)
+    return preset_name, register.rotation_error_deg(r.T, trial.T), \
+        1000.0 * register.translation_error(r.T, trial.T), r.score
+
+
+def table1(points: np.ndarray, k: int = 64, trials: int = 100, presets=None, seed: int = 0,
+           km_iters: int = 10, em_iters: int = 25, processes: int = 2, progress: bool = True) -> dict:
+    """Registration errors per preset: {preset: {rot_deg: [...], trans_mm: [...], score: [...]}}."""
+    from multiprocessing import get_context
+
+    from tqdm import tqdm
+
+    presets = list(presets or spec.preset_names())
+    maps = {p: fit_map(points, k, p, km_iters, em_iters) for p in presets}
+    tr = make_trials(points.shape[0], trials, seed)
+    jobs = [(points, k, p, km_iters, em_iters, maps[p], t) for t in tr for p in presets]
+    out = {p: {"rot_deg": [], "trans_mm": [], "score": []} for p in presets}
+    with get_context("fork").Pool(processes) as pool:
+        it = pool.imap(_run_one, jobs, chunksize=1)
+        for name, rot, trans, score in tqdm(it, total=len(jobs), desc="table1", unit="map",
+                                            disable=not progress or None):
+            out[name]["rot_deg"].append(rot)
+            out[name]["trans_mm"].append(trans)
+            out[name]["score"].append(score)
+    return out
+
+
+def scan_pair(root: Path, a: str = "bun000", b: str = "bun045"):
+    """Two raw bunny scans and the ground-truth transform carrying scan b into scan a's frame."""
+    from .io import load_cloud
+
+    poses = {}
+    for line in (root / "data" / "bun.conf").read_text().splitlines():
+        f = line.split()
+        if len(f) == 9 and f[0] == "bmesh":
+            q = np.array([float(v) for v in f[5:9]])
+            T = np.eye(4)
+            T[:3, :3] = Rotation.from_quat(q).as_matrix().T  # p_common = R(q)^T p_scan + t
+            T[:3, 3] = [float(v) for v in f[2:5]]
+            poses[Path(f[1]).stem] = T
+    pa, pb = load_cloud(root / "data" / f"{a}.ply"), load_cloud(root / "data" / f"{b}.ply")
+    return pa, pb, np.linalg.inv(poses[a]) @ poses[b]
+
+
+PAIR_PERTURB = (5.0, 0.01)  # deg per axis, metres per axis: the starts of the scan-pair registration
+
+
+def scan_pair_errors(root: Path, k: int = 64, presets=None, trials: int = 10, seed: int = 1,
+                     km_iters: int = 10, em_iters: int = 25, a: str = "bun000", b: str = "bun045") -> dict:
+    """Maps of two real partial scans, registered from the ground truth perturbed by up to
+    PAIR_PERTURB (an odometry-like start: the scans are 45 deg apart on the turntable, and
+    with a partial overlap the centroid start of :func:`register.register` does not apply)."""
+    pa, pb, T_true = scan_pair(root, a, b)
+    rng = np.random.default_rng(seed)
+    inits = [T_true @ random_transform(rng, *PAIR_PERTURB) for _ in range(trials)]
+    out = {}
+    for p in presets or spec.preset_names():
+        ma, mb = fit_map(pa, k, p, km_iters, em_iters), fit_map(pb, k, p, km_iters, em_iters)
+        rot, trans = [], []
+        for T0 in inits:
+            r = register.register(mb, ma, init=T0)
+            rot.append(register.rotation_error_deg(r.T, T_true))
+            trans.append(1000.0 * register.translation_error(r.T, T_true))
+        out[p] = {"rot_deg": rot, "trans_mm": trans}
+    return out
+
+
+def summarise(errs: dict) -> dict:
+    return {p: {"rot_mean": float(np.mean(v["rot_deg"])), "rot_median": float(np.median(v["rot_deg"])),
+                "trans_mean": float(np.mean(v["trans_mm"])), "trans_median": float(np.median(v["trans_mm"])),
+                "n": len(v["rot_deg"])} for p, v in errs.items()}
+
+
+def markdown(summary: dict, title: str) -> str:
+    rows = [f"**{title}**", "",
+            "| preset | rotation mean (deg) | rotation median | translation mean (mm) | translation median |"
+            " paper rotation | paper translation |",
+            "|---|---:|---:|---:|---:|---:|---:|"]
+    for p, s in summary.items():
+        pr, pt = PAPER_TABLE1.get(p, (float("nan"), float("nan")))
+        rows.append(f"| {p} | {s['rot_mean']:.3f} | {s['rot_median']:.3f} | {s['trans_mean']:.3f} | "
+                    f"{s['trans_median']:.3f} | {pr} | {pt} |")
+    return "\n".join(rows)
+
+
+def plot_errors(path, errs: dict, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .io import atomic_write
+
+    names = list(errs)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, key, lab in ((axes[0], "rot_deg", "rotation error (deg)"), (axes[1], "trans_mm", "translation error (mm)")):
+        ax.boxplot([errs[n][key] for n in names], showfliers=False)
+        ax.set_xticks(range(1, len(names) + 1), names)
+        ax.plot(range(1, len(names) + 1), [PAPER_TABLE1.get(n, (np.nan, np.nan))[key == "trans_mm"] for n in names],
+                "r*", label="paper (mean)")
+        ax.set_ylabel(lab)
+        ax.legend()
+    fig.suptitle(title)
+    fig.tight_layout()
+    import io as _io
+
+    buf = _io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write(path, buf.getvalue())
+
+
+def write_json(path, obj) -> None:
+    from .io import atomic_write
+
+    atomic_write(path, json.dumps(obj, indent=2) + "\n")
