@@ -71,12 +71,13 @@ def cmd_fit(args) -> int:
                disable=args.quiet or None)
     t0 = time.perf_counter()
     if args.backend == "float":
-        res = float_ref.fit(pts, args.k, args.km_iters, args.em_iters, tol=args.tol, progress=bar.update)
+        res = float_ref.fit(pts, args.k, args.km_iters, args.em_iters, tol=args.tol, init=args.init,
+                            seed=args.seed, progress=bar.update)
         preset_name = "exp1"
         extra = {}
     else:
         res = fixed.fit(pts, args.k, args.preset, args.km_iters, args.em_iters, tol=args.tol,
-                        progress=bar.update)
+                        init=args.init, seed=args.seed, progress=bar.update)
         preset_name = spec.preset(args.preset).name
         g = res.grid
         extra = {"grid": {"offset_m": list(g.offset), "fl_z": g.fl, "bw_z": g.bw, "lsb_m": g.lsb_m},
@@ -216,6 +217,32 @@ def cmd_table1(args) -> int:
     return 0
 
 
+def cmd_odometry(args) -> int:
+    from . import experiments as ex
+    from . import odometry, scenes
+
+    root = scenes.shared_data_dir()
+    tum = root / "tum_rgbd" / "fr3_long_office_household" if root else None
+    if tum is None or not (tum / "groundtruth.txt").exists():
+        raise InputError("game odometry needs TUM fr3/long_office_household in ../shared/data")
+    n, k, frames, km, em = args.n, args.k, args.frames, args.km_iters, args.em_iters
+    if args.quick:
+        n, k, frames, km, em = 3000, 16, 3, 3, 5
+    runs, gt, ts = odometry.run(tum, n, k, frames, km_iters=km, em_iters=em, seed=args.seed)
+    title = f"TUM fr3/long_office_household: {len(gt)} frames, N~{n} per frame, K={k}"
+    text = odometry.markdown(runs, title)
+    print(text)
+    out = Path(args.out_dir)
+    ex.write_json(out / "odometry.json", {"protocol": {"n_points": n, "k": k, "frames": len(gt), "km_iters": km,
+                                                      "em_iters": em, "seed": args.seed, "timestamps": ts},
+                                         "groundtruth_xyz": gt,
+                                         "runs": {lab: r.__dict__ for lab, r in runs.items()}})
+    odometry.plot(out / "odometry.png", runs, gt, title)
+    (out / "odometry.md").write_text(text + "\n")
+    print(f"wrote {out / 'odometry.json'}, {out / 'odometry.md'}, {out / 'odometry.png'}")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from .bench import run_bench
 
@@ -237,9 +264,11 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--km-iters", type=_positive_int, default=10)
     f.add_argument("--em-iters", type=_positive_int, default=25)
     f.add_argument("--tol", type=float, default=None, help="stop EM when mean log-likelihood changes < TOL")
+    f.add_argument("--init", choices=["interval", "random"], default="interval",
+                   help="initial means: equal intervals (Alg. 3) or random points (--seed)")
     f.add_argument("--camera", help="intrinsics file for a depth PNG (TUM camera.txt format)")
     f.add_argument("--drop-invalid", action="store_true", help="drop NaN/inf points instead of failing")
-    f.add_argument("--seed", type=int, default=0, help="seed of synthetic scenes")
+    f.add_argument("--seed", type=int, default=0, help="seed of synthetic scenes and of --init random")
     f.add_argument("--out", help="map file (.gmm, CSV); without it no map is written")
     f.add_argument("--report", help="JSON report")
     f.add_argument("--plot", help="PNG plot")
@@ -286,6 +315,17 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--jobs", type=int, default=2, help="worker processes")
     t.add_argument("--out-dir", default="out")
     t.set_defaults(func=cmd_table1)
+
+    o = sub.add_parser("odometry", help="frame-to-frame D2D odometry on TUM fr3 (the paper's Fig. 4)")
+    o.add_argument("--quick", action="store_true", help="a small, fast version (tests)")
+    o.add_argument("--n", type=_positive_int, default=30_000, help="points per frame after voxel filtering")
+    o.add_argument("--k", type=int, default=128)
+    o.add_argument("--frames", type=_positive_int, default=None, help="use only the first FRAMES frames")
+    o.add_argument("--km-iters", type=_positive_int, default=10)
+    o.add_argument("--em-iters", type=_positive_int, default=25)
+    o.add_argument("--seed", type=int, default=0, help="seed of the random initialisation")
+    o.add_argument("--out-dir", default="out")
+    o.set_defaults(func=cmd_odometry)
 
     b = sub.add_parser("bench", help="frame time of the models vs scikit-learn (medians, ratios)")
     b.add_argument("--n", type=_positive_int, default=90_000)

@@ -29,11 +29,12 @@ PAPER_TABLE1 = {  # rotation (deg), translation (mm): Table I of the paper
 }
 
 
-def fit_map(points: np.ndarray, k: int, preset_name: str, km_iters: int = 10, em_iters: int = 25) -> Params:
+def fit_map(points: np.ndarray, k: int, preset_name: str, km_iters: int = 10, em_iters: int = 25,
+            init: str = "interval", seed: int = 0) -> Params:
     """A map in metres with the float reference (exp1) or the bit-exact model (exp2..exp6)."""
     if spec.preset(preset_name).is_float:
-        return float_ref.fit(points, k, km_iters, em_iters, track_ll=False).params
-    return fixed.fit(points, k, preset_name, km_iters, em_iters, track_ll=False).params
+        return float_ref.fit(points, k, km_iters, em_iters, track_ll=False, init=init, seed=seed).params
+    return fixed.fit(points, k, preset_name, km_iters, em_iters, track_ll=False, init=init, seed=seed).params
 
 
 def random_transform(rng: np.random.Generator, max_deg: float = 15.0, max_t: float = 0.05) -> np.ndarray:

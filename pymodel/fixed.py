@@ -299,6 +299,8 @@ def fit(
     keep_stats: bool = False,
     track_ll: bool = True,
     g_rule: str = "sigma1",
+    init: str = "interval",
+    seed: int = 0,
     progress=None,
 ) -> FixedFit:
     """Algorithm 3 on the integer model, with the PS steps in float64.
@@ -314,7 +316,7 @@ def fit(
     grid = Grid.fit(x, pr.bw_z)
     z = grid.quantize_points(x)
     reg_grid = reg * 2.0 ** (2 * grid.fl)
-    p = float_ref.kmeans_params(float_ref.initial_means(z.astype(np.float64), k))
+    p = float_ref.initial_params(z.astype(np.float64), k, init, seed, km_iters)
     hw = km_fixed_params(pr, p.mu) if km_iters else quantize_params(pr, p, g_rule=g_rule)
     res = FixedFit(params=p, grid=grid)
     res.extra["z_saturated"] = grid.saturated(x)

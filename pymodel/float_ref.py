@@ -30,6 +30,33 @@ def kmeans_params(mu: np.ndarray) -> Params:
     return Params(pi=np.full(k, 1.0 / k), mu=mu.astype(np.float64), var=np.ones((k, 3)))
 
 
+INITS = ("interval", "random")
+
+
+def initial_params(points: np.ndarray, k: int, init: str = "interval", seed: int = 0,
+                   km_iters: int = 10) -> Params:
+    """Starting parameters of Algorithm 3, in the points' own unit.
+
+    init = "interval": means at equal intervals (Alg. 3 line 1); "random": K distinct
+    points drawn with ``seed`` (the paper's random initialisation, Fig. 4a). When K-means
+    passes follow, weights are equal and covariances the identity (Alg. 3 line 2). When EM
+    starts directly (km_iters = 0) the identity has no meaning in an arbitrary unit, so each
+    component starts with the cloud's per-axis variance divided by K^(2/3) (the variance of
+    one of K equal cells of the cloud).
+    """
+    x = np.asarray(points, np.float64)
+    if init == "interval":
+        mu = initial_means(x, k)
+    elif init == "random":
+        mu = x[np.random.default_rng(seed).choice(x.shape[0], size=k, replace=False)].copy()
+    else:
+        raise ValueError(f"init must be one of {INITS}, not {init!r}")
+    p = kmeans_params(mu)
+    if km_iters == 0:
+        p.var = np.tile(np.maximum(x.var(axis=0), 1e-30) / k ** (2.0 / 3.0), (k, 1))
+    return p
+
+
 def _chunks(n: int, chunk: int):
     for s in range(0, n, chunk):
         yield s, min(n, s + chunk)
@@ -132,11 +159,14 @@ def fit(
     reg: float = REG_COVAR,
     chunk: int = CHUNK,
     track_ll: bool = True,
+    init: str = "interval",
+    seed: int = 0,
     progress=None,
 ) -> FitResult:
-    """Algorithm 3. ``tol``: stop EM when the mean log-likelihood changes by less than tol."""
+    """Algorithm 3. ``tol``: stop EM when the mean log-likelihood changes by less than tol.
+    ``init``/``seed``: see :func:`initial_params`."""
     x = np.asarray(points, np.float64)
-    p = kmeans_params(initial_means(x, k))
+    p = initial_params(x, k, init, seed, km_iters)
     res = FitResult(params=p)
     for alg in ["km"] * km_iters + ["em"] * em_iters:
         if alg == "km":

@@ -96,3 +96,19 @@ def test_tol_stops_early():
     x = scenes.blobs(k=3, n=3000, seed=6).points
     res = float_ref.fit(x, 3, 5, 50, tol=1e-6)
     assert res.algs.count("em") < 50
+
+
+def test_random_init_starts_both_models_from_the_same_points():
+    from pymodel import fixed
+
+    x = scenes.blobs(k=3, n=2000, seed=8).points
+    p = float_ref.initial_params(x, 5, "random", seed=4, km_iters=0)
+    q = float_ref.initial_params(x, 5, "random", seed=4, km_iters=0)
+    assert np.array_equal(p.mu, q.mu) and all(any(np.array_equal(m, r) for r in x) for m in p.mu)
+    assert np.allclose(p.var, x.var(axis=0) / 5 ** (2 / 3))
+    a = float_ref.fit(x, 5, 0, 5, init="random", seed=4)
+    b = fixed.fit(x, 5, "exp5", 0, 5, init="random", seed=4)
+    assert a.algs == b.algs == ["em"] * 5
+    assert abs(a.loglik[-1] - b.loglik[-1]) < 0.2
+    with pytest.raises(ValueError):
+        float_ref.initial_params(x, 5, "kmeans++")

@@ -107,3 +107,27 @@ def test_table1_quick(tmp_path, capsys, shared_data):
     assert "scan_pair" in res
     assert (tmp_path / "table1.png").read_bytes()[:4] == b"\x89PNG"
     assert "| exp5 |" in capsys.readouterr().out
+
+
+def test_odometry_quick(tmp_path, capsys, shared_data):
+    tum = shared_data / "tum_rgbd" / "fr3_long_office_household"
+    if not (tum / "groundtruth.txt").exists():
+        pytest.skip("TUM fr3/long_office_household is not in ../shared/data")
+    assert cli.main(["odometry", "--quick", "--out-dir", str(tmp_path)]) == 0
+    res = json.loads((tmp_path / "odometry.json").read_text())
+    assert set(res["runs"]) == {"float-kmeans", "float-random", "exp3-kmeans", "exp5-kmeans"}
+    for r in res["runs"].values():
+        assert len(r["rel_trans_mm"]) == 2 and np.all(np.isfinite(r["rel_trans_mm"]))
+    assert (tmp_path / "odometry.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_groundtruth_frames(shared_data):
+    from pymodel import odometry
+
+    tum = shared_data / "tum_rgbd" / "fr3_long_office_household"
+    if not (tum / "groundtruth.txt").exists():
+        pytest.skip("TUM fr3/long_office_household is not in ../shared/data")
+    frames = odometry.frames_with_gt(tum)
+    assert len(frames) == 15  # SOURCE.md: frames 3-16 and frame 17 have ground truth within 5 ms
+    first = frames[0][2]
+    assert np.allclose(first[:3, 3], [-0.6832, 2.6909, 1.7373], atol=0.01)

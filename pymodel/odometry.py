@@ -1,0 +1,151 @@
+"""Frame-to-frame D2D odometry on TUM RGB-D fr3/long_office_household (the paper's Fig. 4).
+
+Each depth frame becomes a cloud in its camera frame, voxel-filtered to about N points,
+and a K = 128 map. The map of frame i is registered onto the map of frame i-1 from the
+identity (consecutive frames are 33 ms apart), and the relative motions are chained from
+the first frame's ground-truth pose. Only frames with a ground-truth pose within 20 ms
+are used. Errors per frame: relative pose error (translation mm, rotation deg) against
+the ground-truth relative motion, and the absolute position error of the chained pose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from . import experiments, register
+from .io import depth_to_cloud, read_tum_camera, voxel_downsample_to
+
+GT_MAX_DT = 0.02
+
+# (label, preset, init): Fig. 4 (a) random vs K-means initialisation (float), (b) float vs Exp3 vs Exp5
+CONFIGS = {
+    "float-kmeans": ("exp1", "interval"),
+    "float-random": ("exp1", "random"),
+    "exp3-kmeans": ("exp3", "interval"),
+    "exp5-kmeans": ("exp5", "interval"),
+}
+
+
+def pose_matrix(v) -> np.ndarray:
+    """tx ty tz qx qy qz qw -> 4x4 camera-to-world."""
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_quat(v[3:7]).as_matrix()
+    T[:3, 3] = v[:3]
+    return T
+
+
+def read_groundtruth(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    rows = [ln.split() for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    a = np.array(rows, dtype=np.float64)
+    return a[:, 0], a[:, 1:8]
+
+
+def frames_with_gt(root: Path) -> list[tuple[float, Path, np.ndarray]]:
+    """(timestamp, depth png, ground-truth pose) for the frames with a pose within 20 ms, in time order."""
+    ts, poses = read_groundtruth(root / "groundtruth.txt")
+    out = []
+    for ln in (root / "depth.txt").read_text().splitlines():
+        if not ln.strip() or ln.startswith("#"):
+            continue
+        t, f = ln.split()[:2]
+        t = float(t)
+        j = int(np.argmin(np.abs(ts - t)))
+        if abs(ts[j] - t) <= GT_MAX_DT:
+            out.append((t, root / f, pose_matrix(poses[j])))
+    return sorted(out, key=lambda r: r[0])
+
+
+@dataclass
+class Run:
+    label: str
+    rel_trans_mm: list[float] = field(default_factory=list)
+    rel_rot_deg: list[float] = field(default_factory=list)
+    abs_trans_mm: list[float] = field(default_factory=list)
+    est_xyz: list[list[float]] = field(default_factory=list)
+
+
+def run(root: Path, n_points: int = 30_000, k: int = 128, max_frames: int | None = None, configs=None,
+        km_iters: int = 10, em_iters: int = 25, seed: int = 0, progress: bool = True):
+    from tqdm import tqdm
+
+    cam = read_tum_camera(root / "camera.txt")
+    frames = frames_with_gt(root)
+    # the consecutive run (frame 17 is 2.3 s later and is not an odometry step)
+    dts = np.diff([f[0] for f in frames])
+    cut = int(np.argmax(dts > 0.1)) + 1 if np.any(dts > 0.1) else len(frames)
+    frames = frames[:cut][: max_frames or None]
+    clouds = [voxel_downsample_to(depth_to_cloud(f[1], cam["fx"], cam["fy"], cam["cx"], cam["cy"],
+                                                 cam["depth_scale"]), n_points) for f in frames]
+    gt = [f[2] for f in frames]
+    runs = {}
+    configs = configs or list(CONFIGS)
+    bar = tqdm(total=len(configs) * len(frames), desc="odometry", unit="map", disable=not progress or None)
+    for label in configs:
+        preset_name, init = CONFIGS[label]
+        maps = []
+        for c in clouds:
+            maps.append(experiments.fit_map(c, k, preset_name, km_iters if init == "interval" else 0,
+                                            em_iters, init=init, seed=seed))
+            bar.update()
+        r = Run(label)
+        P = gt[0].copy()
+        r.est_xyz.append(P[:3, 3].tolist())
+        for i in range(1, len(maps)):
+            T = register.register(maps[i], maps[i - 1], init=np.eye(4)).T  # camera i -> camera i-1
+            T_gt = np.linalg.inv(gt[i - 1]) @ gt[i]
+            r.rel_trans_mm.append(1000 * register.translation_error(T, T_gt))
+            r.rel_rot_deg.append(register.rotation_error_deg(T, T_gt))
+            P = P @ T
+            r.est_xyz.append(P[:3, 3].tolist())
+            r.abs_trans_mm.append(1000 * float(np.linalg.norm(P[:3, 3] - gt[i][:3, 3])))
+        runs[label] = r
+    bar.close()
+    return runs, [g[:3, 3].tolist() for g in gt], [f[0] for f in frames]
+
+
+def markdown(runs: dict, title: str) -> str:
+    rows = [f"**{title}**", "",
+            "| configuration | RPE translation mean (mm) | median | RPE rotation mean (deg) | median |"
+            " final position error (mm) |",
+            "|---|---:|---:|---:|---:|---:|"]
+    for lab, r in runs.items():
+        rows.append(f"| {lab} | {np.mean(r.rel_trans_mm):.2f} | {np.median(r.rel_trans_mm):.2f} | "
+                    f"{np.mean(r.rel_rot_deg):.3f} | {np.median(r.rel_rot_deg):.3f} | {r.abs_trans_mm[-1]:.2f} |")
+    return "\n".join(rows)
+
+
+def plot(path, runs: dict, gt_xyz, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .io import atomic_write
+
+    g = np.array(gt_xyz)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+    panels = (("(a) initialisation", ["float-kmeans", "float-random"]),
+              ("(b) quantisation", ["float-kmeans", "exp3-kmeans", "exp5-kmeans"]))
+    for ax, (name, labels) in zip(axes, panels, strict=True):
+        ax.plot(g[:, 0] * 1000, g[:, 1] * 1000, "k.-", label="ground truth")
+        for lab in labels:
+            if lab in runs:
+                e = np.array(runs[lab].est_xyz)
+                ax.plot(e[:, 0] * 1000, e[:, 1] * 1000, ".-", label=lab)
+        ax.set_title(name)
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel("y [mm]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.legend(fontsize=8)
+    fig.suptitle(title + " (top-down)")
+    fig.tight_layout()
+    import io as _io
+
+    buf = _io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write(path, buf.getvalue())
