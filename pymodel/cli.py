@@ -243,6 +243,32 @@ def cmd_odometry(args) -> int:
     return 0
 
 
+def cmd_navigate(args) -> int:
+    from . import experiments as ex
+    from . import navigate as nv
+
+    presets = args.presets.split(",")
+    for p in presets:
+        spec.preset(p)
+    n, k, km, em = args.n, args.k, args.km_iters, args.em_iters
+    if args.quick:
+        n, k, km, em = 6000, 24, 5, 8
+    pts, maps, paths = nv.run(presets, k, n, args.seed, km, em)
+    title = f"GMM navigation: {n} points, K={k}, maps {', '.join(presets)}"
+    text = nv.markdown(paths, title)
+    print(text)
+    out = Path(args.out_dir)
+    ex.write_json(out / "navigate.json", {
+        "protocol": {"n_points": n, "k": k, "km_iters": km, "em_iters": em, "seed": args.seed,
+                     "start": nv.START, "goal": nv.GOAL, "beta": nv.BETA, "robot_radius": nv.ROBOT_RADIUS},
+        "paths": {p: {"success": r.success, "reached": r.reached, "length_m": r.length, "clearance_m": r.clearance,
+                      "xy": r.xy.tolist()} for p, r in paths.items()}})
+    nv.plot(out / "navigate.png", pts, maps, paths, title)
+    (out / "navigate.md").write_text(text + "\n")
+    print(f"wrote {out / 'navigate.json'}, {out / 'navigate.md'}, {out / 'navigate.png'}")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from .bench import run_bench
 
@@ -326,6 +352,17 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--seed", type=int, default=0, help="seed of the random initialisation")
     o.add_argument("--out-dir", default="out")
     o.set_defaults(func=cmd_odometry)
+
+    v = sub.add_parser("navigate", help="plan paths on GMM maps of a scene with obstacles (Fig. 5)")
+    v.add_argument("--quick", action="store_true", help="a small, fast version (tests)")
+    v.add_argument("--presets", default="exp1,exp3,exp5")
+    v.add_argument("--n", type=_positive_int, default=30_000)
+    v.add_argument("--k", type=int, default=64)
+    v.add_argument("--km-iters", type=_positive_int, default=10)
+    v.add_argument("--em-iters", type=_positive_int, default=25)
+    v.add_argument("--seed", type=int, default=0)
+    v.add_argument("--out-dir", default="out")
+    v.set_defaults(func=cmd_navigate)
 
     b = sub.add_parser("bench", help="frame time of the models vs scikit-learn (medians, ratios)")
     b.add_argument("--n", type=_positive_int, default=90_000)
