@@ -127,10 +127,16 @@ def plot(path, runs: dict, gt_xyz, title: str) -> None:
     from .io import atomic_write
 
     g = np.array(gt_xyz)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+    fig, axes = plt.subplots(1, 3, figsize=(16, 5))
     panels = (("(a) initialisation", ["float-kmeans", "float-random"]),
               ("(b) quantisation", ["float-kmeans", "exp3-kmeans", "exp5-kmeans"]))
-    for ax, (name, labels) in zip(axes, panels, strict=True):
+    for lab, r in runs.items():
+        axes[2].plot(range(1, len(r.rel_trans_mm) + 1), r.rel_trans_mm, ".-", label=lab)
+    axes[2].set_title("relative translation error per frame")
+    axes[2].set_xlabel("step")
+    axes[2].set_ylabel("RPE translation [mm]")
+    axes[2].legend(fontsize=8)
+    for ax, (name, labels) in zip(axes[:2], panels, strict=True):
         ax.plot(g[:, 0] * 1000, g[:, 1] * 1000, "k.-", label="ground truth")
         for lab in labels:
             if lab in runs:
