@@ -118,6 +118,10 @@ def markdown(runs: dict, title: str) -> str:
     return "\n".join(rows)
 
 
+COLOURS = {"float-kmeans": "tab:blue", "float-random": "tab:orange", "exp3-kmeans": "tab:red",
+           "exp5-kmeans": "tab:green"}
+
+
 def plot(path, runs: dict, gt_xyz, title: str) -> None:
     import matplotlib
 
@@ -131,7 +135,7 @@ def plot(path, runs: dict, gt_xyz, title: str) -> None:
     panels = (("(a) initialisation", ["float-kmeans", "float-random"]),
               ("(b) quantisation", ["float-kmeans", "exp3-kmeans", "exp5-kmeans"]))
     for lab, r in runs.items():
-        axes[2].plot(range(1, len(r.rel_trans_mm) + 1), r.rel_trans_mm, ".-", label=lab)
+        axes[2].plot(range(1, len(r.rel_trans_mm) + 1), r.rel_trans_mm, ".-", label=lab, color=COLOURS[lab])
     axes[2].set_title("relative translation error per frame")
     axes[2].set_xlabel("step")
     axes[2].set_ylabel("RPE translation [mm]")
@@ -141,7 +145,7 @@ def plot(path, runs: dict, gt_xyz, title: str) -> None:
         for lab in labels:
             if lab in runs:
                 e = np.array(runs[lab].est_xyz)
-                ax.plot(e[:, 0] * 1000, e[:, 1] * 1000, ".-", label=lab)
+                ax.plot(e[:, 0] * 1000, e[:, 1] * 1000, ".-", label=lab, color=COLOURS[lab])
         ax.set_title(name)
         ax.set_xlabel("x [mm]")
         ax.set_ylabel("y [mm]")
