@@ -95,3 +95,14 @@ def test_gmm_roundtrip_and_bad_gmm(tmp_path):
     bad.write_text("1,2,3\n")
     with pytest.raises(io.InputError, match="13 values"):
         io.read_gmm(bad)
+
+
+def test_written_files_get_the_usual_mode(tmp_path):
+    import os
+    import stat
+
+    path = tmp_path / "m.gmm"
+    io.write_gmm(path, Params(pi=np.array([1.0]), mu=np.zeros((1, 3)), var=np.ones((1, 3))))
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask
