@@ -4,7 +4,6 @@ measured in the same run; medians of several repeats and ratios between them."""
 
 from __future__ import annotations
 
-import json
 import platform
 import statistics
 import time
@@ -56,7 +55,7 @@ def run_bench(args) -> int:
     from sklearn.mixture import GaussianMixture
 
     from . import fixed, float_ref, scenes
-    from .io import atomic_write
+    from .io import write_json
 
     pts = scenes.room(args.n)
     k, km, em = args.k, args.km_iters, args.em_iters
@@ -91,6 +90,6 @@ def run_bench(args) -> int:
     report = {"memory": mem, "n_points": int(pts.shape[0]), "k": k, "km_iters": km, "em_iters": em,
               "repeats": args.repeats, "machine": platform.platform(), "cpu_count": __import__("os").cpu_count(),
               "numpy": np.__version__, "results": rows}
-    atomic_write(args.out, json.dumps(report, indent=2) + "\n")
+    write_json(args.out, report)
     print(f"wrote {args.out}")
     return 0

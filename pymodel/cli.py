@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from . import spec
-from .io import InputError
+from .io import InputError, write_json
 
 
 def _positive_int(s: str) -> int:
@@ -103,7 +103,7 @@ def cmd_fit(args) -> int:
     if args.out:
         io.write_gmm(args.out, res.params)
     if args.report:
-        io.atomic_write(args.report, json.dumps(report, indent=2) + "\n")
+        io.write_json(args.report, report)
     if args.plot:
         plot_map(args.plot, pts, res.params,
                  title=f"{report['input']}: {args.backend} {preset_name}, K={args.k}, N={pts.shape[0]}")
@@ -155,9 +155,7 @@ def cmd_calibrate(args) -> int:
                   f"{r['values']} values, median g {r['g_median']:.3g}, max {r['g_max']:.3g}", flush=True)
         rows.append(r)
     if args.out:
-        from .io import atomic_write
-
-        atomic_write(args.out, json.dumps(rows, indent=2) + "\n")
+        write_json(args.out, rows)
     return 0
 
 
@@ -210,7 +208,7 @@ def cmd_table1(args) -> int:
                                           f"+-{ex.PAIR_PERTURB[0]:g} deg, +-{ex.PAIR_PERTURB[1] * 100:g} cm")
             res["scan_pair"] = {"summary": psum, "errors": perrs}
     print(text)
-    ex.write_json(out / "table1.json", res)
+    write_json(out / "table1.json", res)
     ex.plot_errors(out / "table1.png", errs, title)
     (out / "table1.md").write_text(text + "\n")
     print(f"wrote {out / 'table1.json'}, {out / 'table1.md'}, {out / 'table1.png'}")
@@ -218,7 +216,6 @@ def cmd_table1(args) -> int:
 
 
 def cmd_odometry(args) -> int:
-    from . import experiments as ex
     from . import odometry, scenes
 
     root = scenes.shared_data_dir()
@@ -233,7 +230,7 @@ def cmd_odometry(args) -> int:
     text = odometry.markdown(runs, title)
     print(text)
     out = Path(args.out_dir)
-    ex.write_json(out / "odometry.json", {"protocol": {"n_points": n, "k": k, "frames": len(gt), "km_iters": km,
+    write_json(out / "odometry.json", {"protocol": {"n_points": n, "k": k, "frames": len(gt), "km_iters": km,
                                                       "em_iters": em, "seed": args.seed, "timestamps": ts},
                                          "groundtruth_xyz": gt,
                                          "runs": {lab: r.__dict__ for lab, r in runs.items()}})
@@ -244,7 +241,6 @@ def cmd_odometry(args) -> int:
 
 
 def cmd_navigate(args) -> int:
-    from . import experiments as ex
     from . import navigate as nv
 
     presets = args.presets.split(",")
@@ -258,7 +254,7 @@ def cmd_navigate(args) -> int:
     text = nv.markdown(paths, title)
     print(text)
     out = Path(args.out_dir)
-    ex.write_json(out / "navigate.json", {
+    write_json(out / "navigate.json", {
         "protocol": {"n_points": n, "k": k, "km_iters": km, "em_iters": em, "seed": args.seed,
                      "start": nv.START, "goal": nv.GOAL, "beta": nv.BETA, "robot_radius": nv.ROBOT_RADIUS},
         "paths": {p: {"success": r.success, "reached": r.reached, "length_m": r.length, "clearance_m": r.clearance,

@@ -13,7 +13,6 @@ same transforms and permutations (one seed).
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -154,7 +153,7 @@ def plot_errors(path, errs: dict, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .io import atomic_write
+    from .plot import save_png
 
     names = list(errs)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
@@ -167,15 +166,4 @@ def plot_errors(path, errs: dict, title: str) -> None:
         ax.legend()
     fig.suptitle(title)
     fig.tight_layout()
-    import io as _io
-
-    buf = _io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write(path, buf.getvalue())
-
-
-def write_json(path, obj) -> None:
-    from .io import atomic_write
-
-    atomic_write(path, json.dumps(obj, indent=2) + "\n")
+    save_png(fig, path)

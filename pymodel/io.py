@@ -180,6 +180,13 @@ def read_gmm(path: str | os.PathLike) -> Params:
     return Params(pi=w, mu=mu, var=np.stack([cov[:, 0, 0], cov[:, 1, 1], cov[:, 2, 2]], axis=1))
 
 
+def write_json(path: str | os.PathLike, obj) -> None:
+    """A JSON report, written atomically."""
+    import json
+
+    atomic_write(path, json.dumps(obj, indent=2) + "\n")
+
+
 def atomic_write(path: str | os.PathLike, text: str | bytes) -> None:
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)

@@ -191,7 +191,7 @@ def plot(path, pts: np.ndarray, maps: dict, paths: dict, title: str) -> None:
     import matplotlib.pyplot as plt
     from matplotlib.patches import Ellipse, Rectangle
 
-    from .io import atomic_write
+    from .plot import save_png
 
     fig, axes = plt.subplots(1, len(maps), figsize=(5.5 * len(maps), 4), squeeze=False)
     for ax, (name, m) in zip(axes[0], maps.items(), strict=True):
@@ -212,9 +212,4 @@ def plot(path, pts: np.ndarray, maps: dict, paths: dict, title: str) -> None:
         ax.legend(loc="upper left", fontsize=8)
     fig.suptitle(title)
     fig.tight_layout()
-    import io as _io
-
-    buf = _io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write(path, buf.getvalue())
+    save_png(fig, path)

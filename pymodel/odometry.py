@@ -128,7 +128,7 @@ def plot(path, runs: dict, gt_xyz, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .io import atomic_write
+    from .plot import save_png
 
     g = np.array(gt_xyz)
     fig, axes = plt.subplots(1, 3, figsize=(16, 5))
@@ -153,9 +153,4 @@ def plot(path, runs: dict, gt_xyz, title: str) -> None:
         ax.legend(fontsize=8)
     fig.suptitle(title + " (top-down)")
     fig.tight_layout()
-    import io as _io
-
-    buf = _io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write(path, buf.getvalue())
+    save_png(fig, path)

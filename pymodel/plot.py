@@ -7,14 +7,26 @@ import numpy as np
 from .update import Params
 
 
+def save_png(fig, path) -> None:
+    """Write a matplotlib figure as PNG (atomically: no half-written file) and close it."""
+    import io as _io
+
+    import matplotlib.pyplot as plt
+
+    from .io import atomic_write
+
+    buf = _io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write(path, buf.getvalue())
+
+
 def plot_map(path, points: np.ndarray, p: Params, title: str = "", max_points: int = 20000, seed: int = 0):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Ellipse
-
-    from .io import atomic_write
 
     rng = np.random.default_rng(seed)
     pts = points if points.shape[0] <= max_points else points[rng.choice(points.shape[0], max_points, False)]
@@ -32,9 +44,4 @@ def plot_map(path, points: np.ndarray, p: Params, title: str = "", max_points: i
         ax.set_aspect("equal", adjustable="datalim")
     fig.suptitle(title or f"GMM map: K = {p.k} ({int(live.sum())} live), 2-sigma ellipses")
     fig.tight_layout()
-    import io as _io
-
-    buf = _io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write(path, buf.getvalue())
+    save_png(fig, path)
