@@ -122,3 +122,43 @@ def main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+# ------------------------------------------------------------------ cocotb runs
+REPO = Path(__file__).resolve().parent.parent
+RTL = REPO / "rtl"
+SIMS = ("icarus", "verilator")
+
+
+def case_name(sim: str, parameters: dict) -> str:
+    """Build folder name of one (simulator, parameter set): one folder each, so pytest -n is safe."""
+    return sim + "".join(f"-{k}{v}" for k, v in sorted(parameters.items()))
+
+
+def run_cocotb(*, sim: str, toplevel: str, test_module: str, test_dir: Path, parameters: dict | None = None,
+               sources: list[Path] | None = None, testcase: str | None = None, seed: int | None = None) -> None:
+    """Build ``toplevel`` from rtl/ with ``parameters`` and run the cocotb ``test_module`` on ``sim``.
+
+    WAVES=1 in the environment dumps waveforms (FST on Verilator, the simulator's default on
+    Icarus). Fails (AssertionError) unless at least one test ran and none failed.
+    """
+    if sim not in SIMS:
+        raise ValueError(f"sim must be one of {SIMS}")
+    apply()
+    from cocotb_tools.runner import get_results, get_runner
+
+    parameters = dict(parameters or {})
+    waves = os.environ.get("WAVES", "0") not in ("", "0")
+    runner = get_runner(sim)
+    build_dir = Path(test_dir) / "sim_build" / (case_name(sim, parameters) + ("-waves" if waves else ""))
+    build_args = list(VERILATOR_BUILD_ARGS) if sim == "verilator" else []
+    if sim == "verilator" and waves:
+        build_args += ["--trace-fst", "--trace-structs"]
+    runner.build(sources=sources or [RTL / f"{toplevel}.v"], hdl_toplevel=toplevel, build_dir=build_dir,
+                 build_args=build_args, parameters=parameters, includes=[RTL], waves=waves)
+    env = {"PYTHONPATH": os.pathsep.join([str(test_dir), str(REPO / "tb"), str(REPO)])}
+    results = runner.test(hdl_toplevel=toplevel, test_module=test_module, test_dir=test_dir, build_dir=build_dir,
+                          extra_env=env, testcase=testcase, seed=seed, waves=waves)
+    total, failed = get_results(results)
+    assert total > 0, f"no cocotb test ran ({results})"
+    assert failed == 0, f"{failed} of {total} cocotb tests failed; see {results}"

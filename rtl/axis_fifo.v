@@ -1,0 +1,97 @@
+`resetall
+`timescale 1ns / 1ps
+`default_nettype none
+
+/*
+ * AXI4-Stream FIFO (first-word fall-through, registered output).
+ *
+ * DEPTH words of RAM plus the output register: DEPTH + 1 words in flight.
+ * Handshake: a transfer is tvalid && tready on each side. s_axis_tready is
+ * high whenever the RAM is not full; m_axis_tvalid comes from a register.
+ * Throughput: one word per clock in and out at the same time, no bubbles.
+ * Latency: a word accepted on clock edge t is on m_axis at edge t + 2.
+ * Pointers are one bit wider than the address: empty when equal, full when
+ * only the top bit differs.
+ */
+module axis_fifo #
+(
+    // width of tdata in bits
+    parameter DATA_WIDTH = 8,
+    // RAM words (a power of two, >= 2)
+    parameter DEPTH = 16
+)
+(
+    input  wire                   clk,
+    input  wire                   rst,
+
+    /*
+     * AXI stream input
+     */
+    input  wire [DATA_WIDTH-1:0]  s_axis_tdata,
+    input  wire                   s_axis_tlast,
+    input  wire                   s_axis_tvalid,
+    output wire                   s_axis_tready,
+
+    /*
+     * AXI stream output
+     */
+    output wire [DATA_WIDTH-1:0]  m_axis_tdata,
+    output wire                   m_axis_tlast,
+    output wire                   m_axis_tvalid,
+    input  wire                   m_axis_tready
+);
+
+localparam ADDR_WIDTH = $clog2(DEPTH);
+localparam WORD_WIDTH = DATA_WIDTH + 1;
+
+initial begin
+    if (DEPTH < 2 || (1 << ADDR_WIDTH) != DEPTH) begin
+        $error("DEPTH must be a power of two >= 2 (instance %m)");
+        $finish;
+    end
+end
+
+reg [WORD_WIDTH-1:0] mem [0:DEPTH-1];
+
+reg [ADDR_WIDTH:0] wr_ptr_reg;
+reg [ADDR_WIDTH:0] rd_ptr_reg;
+
+reg [WORD_WIDTH-1:0] m_word_reg;
+reg                  m_valid_reg;
+
+wire empty = wr_ptr_reg == rd_ptr_reg;
+wire full = wr_ptr_reg == {~rd_ptr_reg[ADDR_WIDTH], rd_ptr_reg[ADDR_WIDTH-1:0]};
+
+wire write = s_axis_tvalid && !full;
+// move a word from RAM to the output register when it is empty or being taken
+wire read = !empty && (!m_valid_reg || m_axis_tready);
+
+assign s_axis_tready = !full;
+assign m_axis_tdata = m_word_reg[DATA_WIDTH-1:0];
+assign m_axis_tlast = m_word_reg[DATA_WIDTH];
+assign m_axis_tvalid = m_valid_reg;
+
+always @(posedge clk) begin
+    if (write) begin
+        mem[wr_ptr_reg[ADDR_WIDTH-1:0]] <= {s_axis_tlast, s_axis_tdata};
+        wr_ptr_reg <= wr_ptr_reg + 1'b1;
+    end
+
+    if (read) begin
+        m_word_reg <= mem[rd_ptr_reg[ADDR_WIDTH-1:0]];
+        m_valid_reg <= 1'b1;
+        rd_ptr_reg <= rd_ptr_reg + 1'b1;
+    end else if (m_axis_tready) begin
+        m_valid_reg <= 1'b0;
+    end
+
+    if (rst) begin
+        wr_ptr_reg <= {ADDR_WIDTH+1{1'b0}};
+        rd_ptr_reg <= {ADDR_WIDTH+1{1'b0}};
+        m_valid_reg <= 1'b0;
+    end
+end
+
+endmodule
+
+`resetall
