@@ -1,0 +1,125 @@
+"""recip_unit: e, q and the zero flag equal pymodel.fixed.reciprocal for every s, under
+idle x backpressure; edge values; throughput and the stated latency; tuser passes through."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import random
+from pathlib import Path
+
+import cocotb
+import numpy as np
+import pytest
+from cocotb.clock import Clock
+from cocotb.triggers import ClockCycles, RisingEdge
+from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
+
+from pymodel.fixed import reciprocal
+
+HERE = Path(__file__).resolve().parent
+LATENCY = 16  # rtl/recip_unit.v header
+
+
+class TB:
+    def __init__(self, dut):
+        self.dut = dut
+        self.s_width = int(dut.S_WIDTH.value)
+        Clock(dut.clk, 4, unit="ns").start()
+        self.source = AxiStreamSource(AxiStreamBus.from_prefix(dut, "s_axis"), dut.clk, dut.rst, byte_lanes=1)
+        self.sink = AxiStreamSink(AxiStreamBus.from_prefix(dut, "m_axis"), dut.clk, dut.rst, byte_lanes=1)
+
+    async def reset(self):
+        self.dut.rst.value = 1
+        await ClockCycles(self.dut.clk, 3)
+        self.dut.rst.value = 0
+        await RisingEdge(self.dut.clk)
+
+    def expected(self, s):
+        e, q, zero = reciprocal(np.array(s, dtype=np.int64))
+        return [(int(z) << 21) | (int(ee) << 16) | int(qq) for z, ee, qq in zip(zero, e, q, strict=True)]
+
+    def edge_values(self):
+        top = (1 << self.s_width) - 1
+        vals = [0, 1, 2, 3, top, top - 1, (1 << 15) - 1, 1 << 15, (1 << 15) + 1, (1 << 16) - 1, 1 << 16]
+        vals += [1 << b for b in range(self.s_width)] + [(1 << b) - 1 for b in range(2, self.s_width + 1)]
+        return [v for v in vals if 0 <= v <= top]
+
+
+def pause():
+    return itertools.cycle([1, 1, 0, 1, 0, 0, 0, 1])
+
+
+@cocotb.test()
+@cocotb.parametrize(idle=[None, pause], backpressure=[None, pause])
+async def run_test_values(dut, idle, backpressure):
+    tb = TB(dut)
+    await tb.reset()
+    if idle:
+        tb.source.set_pause_generator(idle())
+    if backpressure:
+        tb.sink.set_pause_generator(backpressure())
+    rng = np.random.default_rng(cocotb.RANDOM_SEED)
+    dut._log.info("numpy seed %d", cocotb.RANDOM_SEED)
+    s = tb.edge_values() + rng.integers(0, 1 << tb.s_width, 300).tolist()
+    s += (rng.integers(1, 1 << 16, 100) >> rng.integers(0, 16, 100)).tolist()  # small s: left shifts
+    user = [random.getrandbits(int(dut.USER_WIDTH.value)) for _ in s]
+    await tb.source.send(AxiStreamFrame(tdata=s, tuser=user))
+    rx = await tb.sink.recv()
+    want = tb.expected(s)
+    bad = [(v, hex(a), hex(b)) for v, a, b in zip(s, rx.tdata, want, strict=True) if a != b]
+    assert not bad, f"{len(bad)} mismatches, first: s, got, want = {bad[:5]}"
+    assert list(rx.tuser) == user
+    assert tb.sink.empty()
+
+
+@cocotb.test()
+async def run_test_throughput_and_latency(dut):
+    tb = TB(dut)
+    await tb.reset()
+    n = 100
+    s = list(range(1, n + 1))
+    tb.source.send_nowait(AxiStreamFrame(tdata=s, tuser=[0] * n))
+    while not (int(dut.s_axis_tvalid.value) and int(dut.s_axis_tready.value)):
+        await RisingEdge(dut.clk)
+    first_out, cycles, out = None, 0, 0
+    while out < n:
+        await RisingEdge(dut.clk)
+        cycles += 1
+        if int(dut.m_axis_tvalid.value) and int(dut.m_axis_tready.value):
+            out += 1
+            if first_out is None:
+                first_out = cycles
+    assert first_out == LATENCY, f"latency {first_out}, documented {LATENCY}"
+    assert cycles == n - 1 + LATENCY, f"{n} values took {cycles} cycles"
+    assert list((await tb.sink.recv()).tdata) == tb.expected(s)
+
+
+@cocotb.test()
+async def run_test_reset_flushes(dut):
+    tb = TB(dut)
+    await tb.reset()
+    tb.sink.pause = True
+    tb.source.send_nowait(AxiStreamFrame(tdata=[5, 6, 7], tuser=[0, 0, 0]))
+    await ClockCycles(dut.clk, 30)
+    await tb.reset()
+    tb.sink.clear()
+    assert int(dut.m_axis_tvalid.value) == 0
+    tb.sink.pause = False
+    await tb.source.send(AxiStreamFrame(tdata=[1000, 0], tuser=[1, 0]))
+    rx = await tb.sink.recv()
+    assert list(rx.tdata) == tb.expected([1000, 0])
+    await ClockCycles(dut.clk, 30)
+    assert tb.sink.empty()
+
+
+CASES = [dict(S_WIDTH=24, USER_WIDTH=8), dict(S_WIDTH=17, USER_WIDTH=1)]
+
+
+@pytest.mark.parametrize("parameters", CASES, ids=lambda p: f"s{p['S_WIDTH']}u{p['USER_WIDTH']}")
+@pytest.mark.parametrize("sim", ["icarus", "verilator"])
+def test_recip_unit(sim, parameters):
+    from pymodel.simenv import run_cocotb
+
+    run_cocotb(sim=sim, toplevel="recip_unit", test_module="test_recip_unit", test_dir=HERE, parameters=parameters,
+               seed=int(os.environ["GAME_SEED"]) if os.environ.get("GAME_SEED") else None)
