@@ -1,0 +1,226 @@
+`resetall
+`timescale 1ns / 1ps
+`default_nettype none
+
+/*
+ * CollectStat (docs/numerics.md section 6): per-component statistics of one pass.
+ *
+ * Joins the responsibility stream (K_MAX codes r_k of BW_R bits; tuser = the
+ * point was dropped, s = 0; tlast = last point of the pass) with the point
+ * stream (x, y, z signed BW_Z) and, for every component k < k_active, adds
+ *   eta_k    += r_k
+ *   rho_k[j] += r_k * z[j]
+ *   tau_k[j] += (r_k * z[j]^2) >> SH_TAU
+ * The same in K-means and EM mode (K-means sends one-hot r = 2^BW_R - 1).
+ * One point per clock when both streams are valid and the output is idle.
+ *
+ * After the point with tlast, the statistics block is streamed out as 64-bit
+ * words in DDR order: for k < k_active the record eta, rho_x, rho_y, rho_z,
+ * tau_x, tau_y, tau_z, 0 (sign-extended), then the trailer record dropped,
+ * points, 0 x 6; tlast on its last word. The accumulators are cleared when
+ * the last word is taken (and by rst), so the next pass starts at zero; no
+ * point is accepted during the readout.
+ * Latency: the first statistics word is presented 2 clock edges after the edge
+ * that accepted the tlast point (one edge to enter the readout, one to load the
+ * output register); the readout then takes (k_active + 1) * 8 cycles without stalls.
+ */
+module collect_stat #
+(
+    // number of component accumulators
+    parameter K_MAX = 4,
+    // point coordinate width (signed)
+    parameter BW_Z = 8,
+    // responsibility width (unsigned)
+    parameter BW_R = 8,
+    // right shift of each tau term
+    parameter SH_TAU = 0,
+    // accumulator widths (numerics: acc_eta, acc_rho, acc_tau)
+    parameter ACC_ETA = 28,
+    parameter ACC_RHO = 36,
+    parameter ACC_TAU = 42,
+    // width of the point and dropped counters
+    parameter CNT_WIDTH = 21
+)
+(
+    input  wire                      clk,
+    input  wire                      rst,
+
+    // number of active components, 1..K_MAX (held for the whole pass)
+    input  wire [KW-1:0]             k_active,
+
+    /*
+     * Responsibilities in
+     */
+    input  wire [K_MAX*BW_R-1:0]     s_r_axis_tdata,
+    input  wire                      s_r_axis_tuser,
+    input  wire                      s_r_axis_tlast,
+    input  wire                      s_r_axis_tvalid,
+    output wire                      s_r_axis_tready,
+
+    /*
+     * Points in
+     */
+    input  wire [3*BW_Z-1:0]         s_z_axis_tdata,
+    input  wire                      s_z_axis_tvalid,
+    output wire                      s_z_axis_tready,
+
+    /*
+     * Statistics block out
+     */
+    output wire [63:0]               m_axis_tdata,
+    output wire                      m_axis_tlast,
+    output wire                      m_axis_tvalid,
+    input  wire                      m_axis_tready
+);
+
+localparam KW = $clog2(K_MAX + 1);
+localparam IW = KW + 4;  // word index over (K_MAX + 1) records of 8 words, one bit to spare
+localparam P_RHO = BW_R + BW_Z + 1;  // signed r * z
+localparam P_TAU = BW_R + 2 * BW_Z;  // unsigned r * z^2
+
+initial begin
+    if (K_MAX < 1) begin
+        $error("K_MAX must be >= 1 (instance %m)");
+        $finish;
+    end
+    if (ACC_ETA > 64 || ACC_RHO > 64 || ACC_TAU > 64 || CNT_WIDTH > 64) begin
+        $error("accumulators must fit the 64-bit statistics word (instance %m)");
+        $finish;
+    end
+end
+
+reg readout_reg;  // 0: accumulating, 1: streaming the statistics block out
+reg [IW-1:0] idx_reg;
+reg [63:0] m_data_reg;
+reg m_valid_reg, m_last_reg;
+reg [CNT_WIDTH-1:0] points_reg, dropped_reg;
+
+wire take = !readout_reg && s_r_axis_tvalid && s_z_axis_tvalid;
+assign s_r_axis_tready = !readout_reg && s_z_axis_tvalid;
+assign s_z_axis_tready = !readout_reg && s_r_axis_tvalid;
+
+wire [IW-1:0] last_idx = {1'b0, k_active, 3'b111};  // (k_active + 1) * 8 - 1
+wire out_free = !m_valid_reg || m_axis_tready;
+wire emit = readout_reg && out_free && (idx_reg <= last_idx);
+wire finish = m_valid_reg && m_axis_tready && m_last_reg;
+
+// ---------------------------------------------------------------- accumulators
+wire signed [BW_Z-1:0] z [0:2];
+wire [2*BW_Z-1:0] zsq [0:2];
+
+genvar j, k;
+generate
+    for (j = 0; j < 3; j = j + 1) begin : gen_axis
+        assign z[j] = s_z_axis_tdata[j*BW_Z +: BW_Z];
+        wire signed [2*BW_Z-1:0] sq = z[j] * z[j];
+        assign zsq[j] = sq;  // >= 0
+    end
+endgenerate
+
+wire [64*7-1:0] rec_words [0:K_MAX-1];
+
+generate
+    for (k = 0; k < K_MAX; k = k + 1) begin : gen_acc
+        wire [BW_R-1:0] r = s_r_axis_tdata[k*BW_R +: BW_R];
+        wire active = k < k_active;
+        reg [ACC_ETA-1:0] eta_reg;
+        reg signed [ACC_RHO-1:0] rho_reg [0:2];
+        reg [ACC_TAU-1:0] tau_reg [0:2];
+
+        always @(posedge clk) begin
+            if (take && active) begin
+                eta_reg <= eta_reg + ACC_ETA'(r);
+            end
+            if (finish || rst) begin
+                eta_reg <= {ACC_ETA{1'b0}};
+            end
+        end
+
+        for (j = 0; j < 3; j = j + 1) begin : gen_dim
+            wire signed [P_RHO-1:0] rz = $signed({1'b0, r}) * z[j];
+            wire [P_TAU-1:0] rzz = (P_TAU'(r) * P_TAU'(zsq[j])) >> SH_TAU;
+
+            always @(posedge clk) begin
+                if (take && active) begin
+                    rho_reg[j] <= rho_reg[j] + ACC_RHO'(rz);
+                    tau_reg[j] <= tau_reg[j] + ACC_TAU'(rzz);
+                end
+                if (finish || rst) begin
+                    rho_reg[j] <= {ACC_RHO{1'b0}};
+                    tau_reg[j] <= {ACC_TAU{1'b0}};
+                end
+            end
+        end
+
+        assign rec_words[k] = {
+            {{(64-ACC_TAU){1'b0}}, tau_reg[2]}, {{(64-ACC_TAU){1'b0}}, tau_reg[1]},
+            {{(64-ACC_TAU){1'b0}}, tau_reg[0]},
+            {{(64-ACC_RHO){rho_reg[2][ACC_RHO-1]}}, rho_reg[2]},
+            {{(64-ACC_RHO){rho_reg[1][ACC_RHO-1]}}, rho_reg[1]},
+            {{(64-ACC_RHO){rho_reg[0][ACC_RHO-1]}}, rho_reg[0]},
+            {{(64-ACC_ETA){1'b0}}, eta_reg}};
+    end
+endgenerate
+
+// ---------------------------------------------------------------- readout mux
+wire [KW-1:0] rec = idx_reg[IW-2:3];
+wire [2:0] field = idx_reg[2:0];
+reg [63:0] word;
+integer n;
+
+always @* begin
+    word = 64'd0;
+    if (rec == k_active) begin
+        if (field == 3'd0) word = {{(64-CNT_WIDTH){1'b0}}, dropped_reg};
+        if (field == 3'd1) word = {{(64-CNT_WIDTH){1'b0}}, points_reg};
+    end else begin
+        for (n = 0; n < K_MAX; n = n + 1) begin
+            if (rec == n[KW-1:0] && field != 3'd7) begin
+                word = rec_words[n][field*64 +: 64];
+            end
+        end
+    end
+end
+
+assign m_axis_tdata = m_data_reg;
+assign m_axis_tlast = m_last_reg;
+assign m_axis_tvalid = m_valid_reg;
+
+always @(posedge clk) begin
+    if (take) begin
+        points_reg <= points_reg + 1'b1;
+        dropped_reg <= dropped_reg + CNT_WIDTH'(s_r_axis_tuser);
+        if (s_r_axis_tlast) begin
+            readout_reg <= 1'b1;
+            idx_reg <= {IW{1'b0}};
+        end
+    end
+
+    if (emit) begin
+        m_data_reg <= word;
+        m_last_reg <= idx_reg == last_idx;
+        m_valid_reg <= 1'b1;
+        idx_reg <= idx_reg + 1'b1;
+    end else if (m_axis_tready) begin
+        m_valid_reg <= 1'b0;
+    end
+
+    if (finish) begin
+        readout_reg <= 1'b0;
+        points_reg <= {CNT_WIDTH{1'b0}};
+        dropped_reg <= {CNT_WIDTH{1'b0}};
+    end
+
+    if (rst) begin
+        readout_reg <= 1'b0;
+        idx_reg <= {IW{1'b0}};
+        m_valid_reg <= 1'b0;
+        m_last_reg <= 1'b0;
+        points_reg <= {CNT_WIDTH{1'b0}};
+        dropped_reg <= {CNT_WIDTH{1'b0}};
+    end
+end
+
+endmodule
+
+`resetall
