@@ -43,3 +43,31 @@ def random_frames(tb, count, rnd):
     """count frames of 1..12 words of random bytes, from the random.Random ``rnd``."""
     nbytes = tb.width // 8
     return [bytes(rnd.getrandbits(8) for _ in range(nbytes * rnd.randint(1, 12))) for _ in range(count)]
+
+
+def transferred(dut, prefix: str) -> int:
+    """1 if the stream ``prefix`` (e.g. "s_axis") completes a transfer on the edge just awaited."""
+    return int(getattr(dut, f"{prefix}_tvalid").value) & int(getattr(dut, f"{prefix}_tready").value)
+
+
+async def first_transfer(dut, prefix: str) -> None:
+    """Wait for the edge of the first transfer on ``prefix``."""
+    while not transferred(dut, prefix):
+        await RisingEdge(dut.clk)
+
+
+async def edges_until(dut, prefix: str, n: int) -> tuple[int, int]:
+    """From the current edge, count edges until ``n`` transfers have happened on ``prefix``.
+
+    Returns (edges to the first transfer, edges to the n-th), so a stream that moves one
+    word per clock gives (f, f + n - 1).
+    """
+    first, edges, seen = None, 0, 0
+    while seen < n:
+        await RisingEdge(dut.clk)
+        edges += 1
+        if transferred(dut, prefix):
+            seen += 1
+            if first is None:
+                first = edges
+    return first, edges

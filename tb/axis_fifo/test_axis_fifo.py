@@ -10,7 +10,7 @@ import cocotb
 import pytest
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamFrame
-from common import TB, pause, random_frames
+from common import TB, edges_until, first_transfer, pause, random_frames, transferred
 
 HERE = Path(__file__).resolve().parent
 
@@ -46,7 +46,7 @@ async def run_test_capacity(dut):
         tb.source.send_nowait(AxiStreamFrame(w))
     for _ in range(depth + 20):
         await RisingEdge(dut.clk)
-        accepted += int(dut.s_axis_tvalid.value) & int(dut.s_axis_tready.value)
+        accepted += transferred(dut, "s_axis")
     assert int(dut.s_axis_tready.value) == 0
     assert accepted == depth + 1, f"accepted {accepted} words with the sink stopped"
     tb.sink.pause = False
@@ -66,16 +66,8 @@ async def run_test_throughput(dut):
     words = [bytes([i & 0xFF]) * nbytes for i in range(n)]
     for w in words:
         tb.source.send_nowait(AxiStreamFrame(w))
-    # count cycles from the first input transfer to the last output transfer
-    while not (int(dut.s_axis_tvalid.value) and int(dut.s_axis_tready.value)):
-        await RisingEdge(dut.clk)
-    cycles = 0
-    out = 0
-    while out < n:
-        await RisingEdge(dut.clk)
-        cycles += 1
-        if int(dut.m_axis_tvalid.value) and int(dut.m_axis_tready.value):
-            out += 1
+    await first_transfer(dut, "s_axis")
+    _, cycles = await edges_until(dut, "m_axis", n)
     assert cycles <= n + 2, f"{n} words took {cycles} cycles"
     for w in words:
         assert bytes((await tb.sink.recv()).tdata) == w

@@ -10,7 +10,7 @@ import cocotb
 import pytest
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamFrame
-from common import TB, pause, random_frames
+from common import TB, edges_until, first_transfer, pause, random_frames, transferred
 
 HERE = Path(__file__).resolve().parent
 
@@ -41,13 +41,8 @@ async def run_test_throughput(dut):
     words = [bytes([i & 0xFF]) * nbytes for i in range(n)]
     for w in words:
         tb.source.send_nowait(AxiStreamFrame(w))
-    while not (int(dut.s_axis_tvalid.value) and int(dut.s_axis_tready.value)):
-        await RisingEdge(dut.clk)
-    cycles = out = 0
-    while out < n:
-        await RisingEdge(dut.clk)
-        cycles += 1
-        out += int(dut.m_axis_tvalid.value) & int(dut.m_axis_tready.value)
+    await first_transfer(dut, "s_axis")
+    _, cycles = await edges_until(dut, "m_axis", n)
     assert cycles <= n + 1, f"{n} words took {cycles} cycles"
     for w in words:
         assert bytes((await tb.sink.recv()).tdata) == w
@@ -66,7 +61,7 @@ async def run_test_stall_holds_two_words(dut):
     accepted = 0
     for _ in range(20):
         await RisingEdge(dut.clk)
-        accepted += int(dut.s_axis_tvalid.value) & int(dut.s_axis_tready.value)
+        accepted += transferred(dut, "s_axis")
     assert accepted == 2 and int(dut.s_axis_tready.value) == 0
     tb.sink.pause = False
     for w in words:

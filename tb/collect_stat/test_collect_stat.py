@@ -14,6 +14,7 @@ import pytest
 from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
+from common import edges_until, first_transfer
 
 from pymodel import fixed, layout, spec
 
@@ -119,13 +120,8 @@ async def run_test_throughput_and_latency(dut):
     rng = np.random.default_rng(1)
     z, r, d = em_like(pr, rng, n, k)
     task = cocotb.start_soon(tb.run_pass(z, r, d, k))
-    while not (int(dut.s_r_axis_tvalid.value) and int(dut.s_r_axis_tready.value)):
-        await RisingEdge(dut.clk)
-    taken, cycles = 1, 0
-    while taken < n:
-        await RisingEdge(dut.clk)
-        cycles += 1
-        taken += int(dut.s_r_axis_tvalid.value) & int(dut.s_r_axis_tready.value)
+    await first_transfer(dut, "s_r_axis")
+    _, cycles = await edges_until(dut, "s_r_axis", n - 1)
     assert cycles == n - 1, f"{n} points took {cycles + 1} cycles"
     await RisingEdge(dut.clk)
     assert int(dut.m_axis_tvalid.value) == 0

@@ -3,7 +3,6 @@ idle x backpressure; edge values; throughput and the stated latency; tuser passe
 
 from __future__ import annotations
 
-import itertools
 import os
 import random
 from pathlib import Path
@@ -14,6 +13,7 @@ import pytest
 from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
+from common import edges_until, first_transfer, pause
 
 from pymodel.fixed import reciprocal
 
@@ -46,10 +46,6 @@ class TB:
         return [v for v in vals if 0 <= v <= top]
 
 
-def pause():
-    return itertools.cycle([1, 1, 0, 1, 0, 0, 0, 1])
-
-
 @cocotb.test()
 @cocotb.parametrize(idle=[None, pause], backpressure=[None, pause])
 async def run_test_values(dut, idle, backpressure):
@@ -80,16 +76,8 @@ async def run_test_throughput_and_latency(dut):
     n = 100
     s = list(range(1, n + 1))
     tb.source.send_nowait(AxiStreamFrame(tdata=s, tuser=[0] * n))
-    while not (int(dut.s_axis_tvalid.value) and int(dut.s_axis_tready.value)):
-        await RisingEdge(dut.clk)
-    first_out, cycles, out = None, 0, 0
-    while out < n:
-        await RisingEdge(dut.clk)
-        cycles += 1
-        if int(dut.m_axis_tvalid.value) and int(dut.m_axis_tready.value):
-            out += 1
-            if first_out is None:
-                first_out = cycles
+    await first_transfer(dut, "s_axis")
+    first_out, cycles = await edges_until(dut, "m_axis", n)
     assert first_out == LATENCY, f"latency {first_out}, documented {LATENCY}"
     assert cycles == n - 1 + LATENCY, f"{n} values took {cycles} cycles"
     assert list((await tb.sink.recv()).tdata) == tb.expected(s)
