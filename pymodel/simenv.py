@@ -158,7 +158,8 @@ def run_cocotb(*, sim: str, toplevel: str, test_module: str, test_dir: Path, par
                  build_args=build_args, parameters=parameters, includes=[RTL], waves=waves)
     env = {"PYTHONPATH": os.pathsep.join([str(test_dir), str(REPO / "tb"), str(REPO)])}
     results = runner.test(hdl_toplevel=toplevel, test_module=test_module, test_dir=test_dir, build_dir=build_dir,
-                          extra_env=env, testcase=testcase, seed=seed, waves=waves)
+                          extra_env=env, testcase=testcase, seed=seed, waves=waves,
+                          results_xml=str((build_dir / "results.xml").resolve()))
     total, failed = get_results(results)
     assert total > 0, f"no cocotb test ran ({results})"
     assert failed == 0, f"{failed} of {total} cocotb tests failed; see {results}"
