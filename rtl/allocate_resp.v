@@ -1,0 +1,245 @@
+`resetall
+`timescale 1ns / 1ps
+`default_nettype none
+
+/*
+ * AllocateResp (docs/numerics.md sections 4 and 5): responsibilities of one point.
+ *
+ * Input, per point: K_MAX values of BW_V bits. In EM mode (alg = 0) value k is
+ * g_k (low BW_G bits); in K-means mode (alg = 1) it is the squared distance D_k
+ * (low BW_DIST bits). Components k >= k_active take no part.
+ *   EM: s = sum g_k (adder tree); e, q = reciprocal of s (recip_unit);
+ *       r_k = min(rnd(g_k * q, 16 + e - BW_R), 2^BW_R - 1); s = 0 gives r = 0
+ *       and tuser (dropped) = 1.
+ *   Km: k* = argmin D_k (comparator tree, ties to the lowest index);
+ *       r_k* = 2^BW_R - 1, all other r_k = 0; never dropped.
+ * Both trees run on every point; alg (held for a pass) picks the result.
+ * One point per clock; the pipeline advances when its output register is free
+ * (backpressure stalls it, nothing is lost). tlast passes through.
+ * Latency: LATENCY = LEVELS + 18 cycles, LEVELS = clog2(K_MAX): one input
+ * register, LEVELS tree levels, 16 reciprocal stages, one output register.
+ */
+module allocate_resp #
+(
+    // number of components
+    parameter K_MAX = 4,
+    // g width (EM)
+    parameter BW_G = 16,
+    // squared-distance width (K-means)
+    parameter BW_DIST = 20,
+    // responsibility width
+    parameter BW_R = 8,
+    // s width
+    parameter BW_S = 24
+)
+(
+    input  wire                        clk,
+    input  wire                        rst,
+
+    // 0: EM, 1: K-means (held for a pass)
+    input  wire                        alg,
+    // number of active components, 1..K_MAX (held for a pass)
+    input  wire [KW-1:0]               k_active,
+
+    /*
+     * Values in (g or D per component)
+     */
+    input  wire [K_MAX*BW_V-1:0]       s_axis_tdata,
+    input  wire                        s_axis_tlast,
+    input  wire                        s_axis_tvalid,
+    output wire                        s_axis_tready,
+
+    /*
+     * Responsibilities out; tuser = dropped (s = 0)
+     */
+    output wire [K_MAX*BW_R-1:0]       m_axis_tdata,
+    output wire                        m_axis_tuser,
+    output wire                        m_axis_tlast,
+    output wire                        m_axis_tvalid,
+    input  wire                        m_axis_tready
+);
+
+localparam BW_V = BW_G > BW_DIST ? BW_G : BW_DIST;
+localparam KW = $clog2(K_MAX + 1);
+localparam IXW = K_MAX > 1 ? $clog2(K_MAX) : 1;
+localparam LEVELS = $clog2(K_MAX);
+localparam KP = 1 << LEVELS;  // leaves, padded to a power of two
+localparam [BW_R-1:0] R_ONE = {BW_R{1'b1}};
+// sideband carried alongside the trees and through the reciprocal: g vector, tlast
+localparam SIDE_W = K_MAX * BW_G + 1;
+localparam NODE_W = 1 + BW_S + BW_DIST + 1 + IXW;  // valid, sum, min distance, min-is-real, argmin
+
+initial begin
+    if (K_MAX < 1 || BW_S < BW_G + LEVELS || BW_R > 16) begin
+        $error("bad parameters: need K_MAX >= 1, BW_S >= BW_G + clog2(K_MAX), BW_R <= 16 (instance %m)");
+        $finish;
+    end
+end
+
+// ---------------------------------------------------------------- stage 0: input register, masking
+wire recip_ready;
+wire advance = recip_ready;  // the tree moves in lockstep with the reciprocal pipe
+assign s_axis_tready = advance;
+
+reg [NODE_W*KP-1:0] leaf_reg;
+reg [SIDE_W-1:0] side_reg [0:LEVELS];
+
+genvar k, l, n;
+
+// the g fields of the input, packed K_MAX x BW_G
+wire [K_MAX*BW_G-1:0] s_axis_tdata_g;
+generate
+    for (k = 0; k < K_MAX; k = k + 1) begin : gen_g
+        wire active = k < k_active;
+        assign s_axis_tdata_g[k*BW_G +: BW_G] = active ? s_axis_tdata[k*BW_V +: BW_G] : {BW_G{1'b0}};
+    end
+endgenerate
+
+generate
+    for (k = 0; k < KP; k = k + 1) begin : gen_leaf
+        wire active = k < K_MAX && k < k_active;
+        wire [BW_V-1:0] v = k < K_MAX ? s_axis_tdata[(k < K_MAX ? k : 0)*BW_V +: BW_V] : {BW_V{1'b0}};
+        wire [BW_S-1:0] g_leaf = active ? BW_S'(v[BW_G-1:0]) : {BW_S{1'b0}};
+        always @(posedge clk) begin
+            if (advance) begin
+                // a leaf: valid, its g (as a partial sum), its distance, whether it competes, its index
+                leaf_reg[k*NODE_W +: NODE_W] <= {s_axis_tvalid, g_leaf, v[BW_DIST-1:0], active, IXW'(k)};
+            end
+            if (rst) begin
+                leaf_reg[k*NODE_W + NODE_W - 1] <= 1'b0;
+            end
+        end
+    end
+endgenerate
+
+always @(posedge clk) begin
+    if (advance) begin
+        side_reg[0] <= {s_axis_tlast, s_axis_tdata_g};
+    end
+end
+
+// ---------------------------------------------------------------- tree levels: sum and argmin
+wire [NODE_W*KP-1:0] level [0:LEVELS];
+assign level[0] = leaf_reg;
+
+generate
+    for (l = 0; l < LEVELS; l = l + 1) begin : gen_level
+        localparam NODES = KP >> (l + 1);
+        reg [NODE_W*NODES-1:0] node_reg;
+        for (n = 0; n < NODES; n = n + 1) begin : gen_node
+            wire [NODE_W-1:0] a = level[l][(2*n)*NODE_W +: NODE_W];
+            wire [NODE_W-1:0] b = level[l][(2*n+1)*NODE_W +: NODE_W];
+            wire [BW_S-1:0] a_sum = a[NODE_W-2 -: BW_S];
+            wire [BW_S-1:0] b_sum = b[NODE_W-2 -: BW_S];
+            wire [BW_DIST-1:0] a_d = a[IXW+1 +: BW_DIST];
+            wire [BW_DIST-1:0] b_d = b[IXW+1 +: BW_DIST];
+            wire a_real = a[IXW];
+            wire b_real = b[IXW];
+            // keep a (the lower indices) unless b is real and strictly nearer, or a is not real
+            wire pick_b = b_real && (!a_real || b_d < a_d);
+            wire [BW_DIST+IXW:0] win = pick_b ? {b_d, b_real, b[IXW-1:0]} : {a_d, a_real, a[IXW-1:0]};
+            always @(posedge clk) begin
+                if (advance) begin
+                    node_reg[n*NODE_W +: NODE_W] <= {a[NODE_W-1], a_sum + b_sum, win};
+                end
+                if (rst) begin
+                    node_reg[n*NODE_W + NODE_W - 1] <= 1'b0;
+                end
+            end
+        end
+        assign level[l+1] = {{(NODE_W*(KP-NODES)){1'b0}}, node_reg};
+        always @(posedge clk) begin
+            if (advance) begin
+                side_reg[l+1] <= side_reg[l];
+            end
+        end
+    end
+endgenerate
+
+wire [NODE_W-1:0] root = level[LEVELS][NODE_W-1:0];
+wire root_valid = root[NODE_W-1];
+wire [BW_S-1:0] root_sum = root[NODE_W-2 -: BW_S];
+wire [IXW-1:0] root_ix = root[IXW-1:0];
+
+// ---------------------------------------------------------------- reciprocal of s (carries g, tlast, k*)
+wire [23:0] rq_data;
+wire [SIDE_W+IXW-1:0] rq_user;
+wire rq_tlast_unused;
+wire rq_valid;
+wire out_free;
+
+recip_unit #(
+    .S_WIDTH(BW_S),
+    .USER_WIDTH(SIDE_W + IXW)
+) recip_inst (
+    .clk(clk),
+    .rst(rst),
+    .s_axis_tdata(root_sum),
+    .s_axis_tuser({root_ix, side_reg[LEVELS]}),
+    .s_axis_tlast(1'b0),
+    .s_axis_tvalid(root_valid),
+    .s_axis_tready(recip_ready),
+    .m_axis_tdata(rq_data),
+    .m_axis_tuser(rq_user),
+    .m_axis_tlast(rq_tlast_unused),
+    .m_axis_tvalid(rq_valid),
+    .m_axis_tready(out_free)
+);
+
+wire        rq_zero = rq_data[21];
+wire [4:0]  rq_e = rq_data[20:16];
+wire [15:0] rq_q = rq_data[15:0];
+wire [K_MAX*BW_G-1:0] rq_g = rq_user[K_MAX*BW_G-1:0];
+wire        rq_last = rq_user[K_MAX*BW_G];
+wire [IXW-1:0] rq_ix = rq_user[SIDE_W +: IXW];
+
+// tlast travels in the sideband; the top two bits of the reciprocal word are 0
+// verilator lint_off UNUSED
+wire unused = &{1'b0, rq_tlast_unused, rq_data[23:22]};
+// verilator lint_on UNUSED
+
+// ---------------------------------------------------------------- output: r
+reg [K_MAX*BW_R-1:0] m_data_reg;
+reg m_valid_reg, m_last_reg, m_drop_reg;
+
+assign out_free = !m_valid_reg || m_axis_tready;
+assign m_axis_tdata = m_data_reg;
+assign m_axis_tuser = m_drop_reg;
+assign m_axis_tlast = m_last_reg;
+assign m_axis_tvalid = m_valid_reg;
+
+wire [5:0] r_shift = 6'd16 + {1'b0, rq_e} - 6'(BW_R);
+
+generate
+    for (k = 0; k < K_MAX; k = k + 1) begin : gen_r
+        wire [BW_G+15:0] prod = rq_g[k*BW_G +: BW_G] * rq_q;
+        // round half up: add half of the shift's weight, then shift (r_shift >= 16 - BW_R >= 0)
+        wire [BW_G+16:0] rounded = ({1'b0, prod} + ((BW_G+17)'(1) << r_shift >> 1)) >> r_shift;
+        wire [BW_R-1:0] r_em = rounded > (BW_G+17)'(R_ONE) ? R_ONE : rounded[BW_R-1:0];
+        wire [BW_R-1:0] r_km = rq_ix == IXW'(k) ? R_ONE : {BW_R{1'b0}};
+        always @(posedge clk) begin
+            if (out_free && rq_valid) begin
+                m_data_reg[k*BW_R +: BW_R] <= alg ? r_km : (rq_zero ? {BW_R{1'b0}} : r_em);
+            end
+        end
+    end
+endgenerate
+
+always @(posedge clk) begin
+    if (out_free) begin
+        m_valid_reg <= rq_valid;
+        if (rq_valid) begin
+            m_last_reg <= rq_last;
+            m_drop_reg <= !alg && rq_zero;
+        end
+    end
+    if (rst) begin
+        m_valid_reg <= 1'b0;
+        m_last_reg <= 1'b0;
+        m_drop_reg <= 1'b0;
+    end
+end
+
+endmodule
+
+`resetall
