@@ -122,6 +122,8 @@ def cmd_spec(args) -> int:
         sys.stdout.write(spec.verilog_header(args.verilog))
     elif args.phi_hex:
         sys.stdout.write(spec.phi_lut_hex(args.phi_hex))
+    elif args.phi_vh:
+        sys.stdout.write(spec.phi_lut_verilog())
     elif args.json:
         print(json.dumps(spec.preset(args.json).as_dict(), indent=2))
     elif args.check_docs:
@@ -302,6 +304,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--markdown", action="store_true", help="derived-format table (default)")
     g.add_argument("--verilog", metavar="PRESET", help="Verilog localparams of a preset")
     g.add_argument("--phi-hex", metavar="PRESET", help="$readmemh image of the phi LUT")
+    g.add_argument("--phi-vh", action="store_true", help="the phi LUT as a Verilog function (rtl/phi_lut.vh)")
     g.add_argument("--json", metavar="PRESET", help="all fields of a preset as JSON")
     g.add_argument("--check-docs", metavar="FILE", help="fail if FILE lacks the current table")
     s.set_defaults(func=cmd_spec)

@@ -93,3 +93,8 @@ def test_layout_sizes():
     assert spec.preset("exp2").param_bytes == 16
     assert p.stats_block_bytes(128) == 129 * 64
     assert math.log2(spec.raw()["limits"]["addr_align"]).is_integer()
+
+
+def test_committed_phi_table_is_current():
+    rtl = Path(__file__).resolve().parent.parent / "rtl" / "phi_lut.vh"
+    assert rtl.read_text() == spec.phi_lut_verilog(), "rtl/phi_lut.vh is stale: game spec --phi-vh > rtl/phi_lut.vh"
