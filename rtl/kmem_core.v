@@ -1,0 +1,146 @@
+`resetall
+`timescale 1ns / 1ps
+`default_nettype none
+
+/*
+ * KmEM core: CalProb -> AllocateResp -> CollectStat, with the point FIFO that
+ * carries each point to CollectStat while its responsibilities are computed
+ * (paper Fig. 2, Algorithm 3 lines 9-11).
+ *
+ * One point stream in (tlast on the last point of a pass), one statistics
+ * stream out (the statistics block of docs/numerics.md section 9, 64-bit words,
+ * tlast on the last), a parameter write port, and the per-pass settings alg
+ * (0 EM, 1 K-means), k_active (1..K_MAX) and g_shift (G_SHIFT). The settings
+ * and the parameters must not change while a pass is in flight.
+ * Throughput: one point per clock. A pass of N points with no stalls ends
+ * (last statistics word taken) N - 1 + LATENCY + 2 + (k_active + 1) * 8 cycles
+ * after its first point is accepted, LATENCY = 8 + clog2(K_MAX) + 18 (CalProb +
+ * AllocateResp), the 2 being CollectStat's readout start.
+ */
+module kmem_core #
+(
+    parameter K_MAX = 4,
+    parameter BW_Z = 8,
+    parameter BW_MU = 8,
+    parameter BW_RSTD = 8,
+    parameter BW_PI = 8,
+    parameter BW_G = 16,
+    parameter BW_DIST = 20,
+    parameter BW_R = 8,
+    parameter BW_S = 24,
+    parameter SH_MU = 0,
+    parameter SH_U = -4,
+    parameter SH_LUT = 5,
+    parameter SH_A = 0,
+    parameter SH_TAU = 0,
+    parameter ACC_ETA = 28,
+    parameter ACC_RHO = 36,
+    parameter ACC_TAU = 42,
+    parameter CNT_WIDTH = 21
+)
+(
+    input  wire                    clk,
+    input  wire                    rst,
+
+    input  wire                    alg,
+    input  wire [KW-1:0]           k_active,
+    input  wire [5:0]              g_shift,
+
+    /*
+     * Parameter write port
+     */
+    input  wire                    param_wr_en,
+    input  wire [KIW-1:0]          param_wr_k,
+    input  wire [3*BW_MU-1:0]      param_wr_mu,
+    input  wire [3*BW_RSTD-1:0]    param_wr_rstd,
+    input  wire [BW_PI-1:0]        param_wr_w,
+
+    /*
+     * Points in
+     */
+    input  wire [3*BW_Z-1:0]       s_axis_tdata,
+    input  wire                    s_axis_tlast,
+    input  wire                    s_axis_tvalid,
+    output wire                    s_axis_tready,
+
+    /*
+     * Statistics block out
+     */
+    output wire [63:0]             m_axis_tdata,
+    output wire                    m_axis_tlast,
+    output wire                    m_axis_tvalid,
+    input  wire                    m_axis_tready
+);
+
+localparam KW = $clog2(K_MAX + 1);
+localparam KIW = K_MAX > 1 ? $clog2(K_MAX) : 1;
+localparam BW_V = BW_G > BW_DIST ? BW_G : BW_DIST;
+localparam LATENCY = 8 + $clog2(K_MAX) + 18;
+// the point FIFO covers the responsibility pipeline at full rate, with room to spare
+localparam FIFO_DEPTH = 1 << $clog2(LATENCY + 4);
+
+// ---------------------------------------------------------------- fork: CalProb and the point FIFO
+wire cp_ready, pf_ready;
+assign s_axis_tready = cp_ready && pf_ready;
+
+wire [K_MAX*BW_V-1:0] cp_data;
+wire cp_last, cp_valid, ar_ready;
+
+calprob #(
+    .K_MAX(K_MAX), .BW_Z(BW_Z), .BW_MU(BW_MU), .BW_RSTD(BW_RSTD), .BW_PI(BW_PI), .BW_G(BW_G),
+    .BW_DIST(BW_DIST), .SH_MU(SH_MU), .SH_U(SH_U), .SH_LUT(SH_LUT), .SH_A(SH_A)
+) calprob_inst (
+    .clk(clk), .rst(rst), .alg(alg), .g_shift(g_shift),
+    .param_wr_en(param_wr_en), .param_wr_k(param_wr_k), .param_wr_mu(param_wr_mu),
+    .param_wr_rstd(param_wr_rstd), .param_wr_w(param_wr_w),
+    .s_axis_tdata(s_axis_tdata), .s_axis_tlast(s_axis_tlast),
+    .s_axis_tvalid(s_axis_tvalid && pf_ready), .s_axis_tready(cp_ready),
+    .m_axis_tdata(cp_data), .m_axis_tlast(cp_last), .m_axis_tvalid(cp_valid), .m_axis_tready(ar_ready)
+);
+
+wire [3*BW_Z-1:0] pf_data;
+wire pf_valid, cs_z_ready, pf_last_unused;
+
+axis_fifo #(
+    .DATA_WIDTH(3*BW_Z), .DEPTH(FIFO_DEPTH)
+) point_fifo_inst (
+    .clk(clk), .rst(rst),
+    .s_axis_tdata(s_axis_tdata), .s_axis_tlast(s_axis_tlast),
+    .s_axis_tvalid(s_axis_tvalid && cp_ready), .s_axis_tready(pf_ready),
+    .m_axis_tdata(pf_data), .m_axis_tlast(pf_last_unused), .m_axis_tvalid(pf_valid), .m_axis_tready(cs_z_ready)
+);
+
+// ---------------------------------------------------------------- AllocateResp
+wire [K_MAX*BW_R-1:0] ar_data;
+wire ar_drop, ar_last, ar_valid, cs_r_ready;
+
+allocate_resp #(
+    .K_MAX(K_MAX), .BW_G(BW_G), .BW_DIST(BW_DIST), .BW_R(BW_R), .BW_S(BW_S)
+) allocate_resp_inst (
+    .clk(clk), .rst(rst), .alg(alg), .k_active(k_active),
+    .s_axis_tdata(cp_data), .s_axis_tlast(cp_last), .s_axis_tvalid(cp_valid), .s_axis_tready(ar_ready),
+    .m_axis_tdata(ar_data), .m_axis_tuser(ar_drop), .m_axis_tlast(ar_last), .m_axis_tvalid(ar_valid),
+    .m_axis_tready(cs_r_ready)
+);
+
+// ---------------------------------------------------------------- CollectStat
+collect_stat #(
+    .K_MAX(K_MAX), .BW_Z(BW_Z), .BW_R(BW_R), .SH_TAU(SH_TAU), .ACC_ETA(ACC_ETA), .ACC_RHO(ACC_RHO),
+    .ACC_TAU(ACC_TAU), .CNT_WIDTH(CNT_WIDTH)
+) collect_stat_inst (
+    .clk(clk), .rst(rst), .k_active(k_active),
+    .s_r_axis_tdata(ar_data), .s_r_axis_tuser(ar_drop), .s_r_axis_tlast(ar_last), .s_r_axis_tvalid(ar_valid),
+    .s_r_axis_tready(cs_r_ready),
+    .s_z_axis_tdata(pf_data), .s_z_axis_tvalid(pf_valid), .s_z_axis_tready(cs_z_ready),
+    .m_axis_tdata(m_axis_tdata), .m_axis_tlast(m_axis_tlast), .m_axis_tvalid(m_axis_tvalid),
+    .m_axis_tready(m_axis_tready)
+);
+
+// the point FIFO's tlast is redundant: CollectStat ends the pass on the responsibility stream's
+// verilator lint_off UNUSED
+wire unused = &{1'b0, pf_last_unused};
+// verilator lint_on UNUSED
+
+endmodule
+
+`resetall

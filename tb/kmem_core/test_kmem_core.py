@@ -1,0 +1,155 @@
+"""kmem_core: whole passes, K-means then EM, against pymodel.fixed.run_pass integer for integer
+(the statistics block of numerics section 9); idle x backpressure; a real scene; the
+throughput bound N - 1 + LATENCY + 2 + (K + 1) * 8 cycles."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from pathlib import Path
+
+import cocotb
+import numpy as np
+import pytest
+from cocotb.clock import Clock
+from cocotb.triggers import ClockCycles, RisingEdge
+from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
+from common import edges_until, first_transfer, pause
+
+from pymodel import fixed, layout, scenes, spec
+from pymodel.quant import Grid
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "calprob"))
+from test_calprob import random_params, random_points  # noqa: E402  (the same generators)
+
+MASK64 = (1 << 64) - 1
+
+
+class TB:
+    def __init__(self, dut):
+        self.dut = dut
+        self.k_max = int(dut.K_MAX.value)
+        self.pr = spec.preset(os.environ["GAME_PRESET"])
+        Clock(dut.clk, 4, unit="ns").start()
+        self.source = AxiStreamSource(AxiStreamBus.from_prefix(dut, "s_axis"), dut.clk, dut.rst, byte_lanes=1)
+        self.sink = AxiStreamSink(AxiStreamBus.from_prefix(dut, "m_axis"), dut.clk, dut.rst, byte_lanes=1)
+
+    async def reset(self):
+        d = self.dut
+        d.rst.value = 1
+        d.alg.value = 0
+        d.k_active.value = self.k_max
+        d.g_shift.value = self.pr.sh_g
+        d.param_wr_en.value = 0
+        await ClockCycles(d.clk, 3)
+        d.rst.value = 0
+        await RisingEdge(d.clk)
+
+    async def load(self, fp, alg, k_active):
+        """What the parameter loader will do: one component per clock, then the pass settings."""
+        pr, d = self.pr, self.dut
+        mm, rm = (1 << pr.bw_mu) - 1, (1 << pr.bw_rstd) - 1
+        for k in range(fp.k):
+            d.param_wr_en.value = 1
+            d.param_wr_k.value = k
+            d.param_wr_mu.value = sum((int(v) & mm) << (i * pr.bw_mu) for i, v in enumerate(fp.mu[k]))
+            d.param_wr_rstd.value = sum((int(v) & rm) << (i * pr.bw_rstd) for i, v in enumerate(fp.rstd[k]))
+            d.param_wr_w.value = int(fp.w[k])
+            await RisingEdge(d.clk)
+        d.param_wr_en.value = 0
+        d.alg.value = alg
+        d.k_active.value = k_active
+        d.g_shift.value = fixed.g_shift(pr, fp) if alg == 0 else 0
+        await RisingEdge(d.clk)
+
+    async def run_pass(self, z, fp, alg, k_active):
+        pr = self.pr
+        zm = (1 << pr.bw_z) - 1
+        words = [sum((int(v) & zm) << (i * pr.bw_z) for i, v in enumerate(row)) for row in z]
+        self.source.send_nowait(AxiStreamFrame(tdata=words))
+        rx = await self.sink.recv()
+        act = fixed.FixedParams(mu=fp.mu[:k_active], rstd=fp.rstd[:k_active], w=fp.w[:k_active], g_frac=fp.g_frac)
+        st = fixed.run_pass(pr, z, act, "km" if alg else "em")
+        want = [int(v) & MASK64 for v in np.frombuffer(layout.pack_stats(st), dtype="<i8")]
+        got = list(rx.tdata)
+        assert len(got) == len(want)
+        bad = [(i // 8, i % 8, a, b) for i, (a, b) in enumerate(zip(got, want, strict=True)) if a != b]
+        assert not bad, f"pass alg={alg}: (record, word, got, want) {bad[:6]}"
+        return st
+
+
+@cocotb.test()
+@cocotb.parametrize(idle=[None, pause], backpressure=[None, pause])
+async def run_test_passes(dut, idle, backpressure):
+    tb = TB(dut)
+    await tb.reset()
+    if idle:
+        tb.source.set_pause_generator(idle())
+    if backpressure:
+        tb.sink.set_pause_generator(backpressure())
+    rng = np.random.default_rng(cocotb.RANDOM_SEED)
+    dut._log.info("numpy seed %d", cocotb.RANDOM_SEED)
+    k = tb.k_max
+    fp = random_params(tb.pr, rng, k)
+    z = random_points(tb.pr, rng, 200, fp)
+    await tb.load(fp, 1, k)
+    await tb.run_pass(z, fp, 1, k)
+    await tb.load(fp, 0, k)
+    st = await tb.run_pass(z, fp, 0, k)
+    assert st.dropped > 0  # the far points of random_points
+    if k > 1:
+        await tb.load(fp, 0, k - 1)
+        await tb.run_pass(z[:50], fp, 0, k - 1)
+    await tb.run_pass(z[:1], fp, 0, k - 1 if k > 1 else 1)  # a single point
+    assert tb.sink.empty()
+
+
+@cocotb.test()
+async def run_test_scene_schedule_and_throughput(dut):
+    """Two K-means and two EM passes of Algorithm 3 on the room scene, the PS in Python."""
+    tb = TB(dut)
+    await tb.reset()
+    pr, k = tb.pr, tb.k_max
+    pts = scenes.room(600, seed=1)
+    res = fixed.fit(pts, k, pr.name, km_iters=2, em_iters=2, keep_stats=True, track_ll=False)
+    z = Grid.fit(pts, pr.bw_z).quantize_points(pts)
+    latency = 8 + math.ceil(math.log2(k)) + 18 if k > 1 else 26
+    for i, (alg, hw) in enumerate(zip(res.algs, res.params_hw, strict=True)):
+        a = 1 if alg == "km" else 0
+        await tb.load(hw, a, k)
+        task = cocotb.start_soon(tb.run_pass(z, hw, a, k))
+        if i == len(res.algs) - 1:
+            n = z.shape[0]
+            await first_transfer(dut, "s_axis")
+            _, edges = await edges_until(dut, "m_axis", (k + 1) * 8)
+            bound = n - 1 + latency + 2 + (k + 1) * 8
+            assert edges <= bound, f"pass of {n} points took {edges} cycles, bound {bound}"
+            dut._log.info("pass of %d points at K=%d: %d cycles (bound %d)", n, k, edges, bound)
+        st = await task
+        assert st.equal(res.stats[i])
+
+
+def rtl_parameters(preset: str, k_max: int) -> dict:
+    p = spec.preset(preset)
+    return dict(K_MAX=k_max, BW_Z=p.bw_z, BW_MU=p.bw_mu, BW_RSTD=p.bw_rstd, BW_PI=p.bw_pi, BW_G=p.bw_g,
+                BW_DIST=p.bw_dist, BW_R=p.bw_r, BW_S=p.bw_s, SH_MU=p.sh_mu, SH_U=p.sh_u, SH_LUT=p.sh_lut,
+                SH_A=p.sh_A, SH_TAU=p.sh_tau, ACC_ETA=p.acc_eta, ACC_RHO=p.acc_rho, ACC_TAU=p.acc_tau,
+                CNT_WIDTH=p.log2_n_max + 1)
+
+
+CASES = [("exp5", 8), ("exp2", 4)]
+RTL = Path(__file__).resolve().parents[2] / "rtl"
+SOURCES = [RTL / f"{m}.v" for m in ("kmem_core", "calprob", "allocate_resp", "recip_unit", "collect_stat", "axis_fifo")]
+
+
+@pytest.mark.parametrize("preset,k_max", CASES, ids=lambda v: str(v))
+@pytest.mark.parametrize("sim", ["icarus", "verilator"])
+def test_kmem_core(sim, preset, k_max, monkeypatch):
+    from pymodel.simenv import run_cocotb
+
+    monkeypatch.setenv("GAME_PRESET", preset)
+    run_cocotb(sim=sim, toplevel="kmem_core", test_module="test_kmem_core", test_dir=HERE,
+               parameters=rtl_parameters(preset, k_max), sources=SOURCES,
+               seed=int(os.environ["GAME_SEED"]) if os.environ.get("GAME_SEED") else None)
