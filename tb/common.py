@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 
+import numpy as np
 from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamSink, AxiStreamSource
@@ -71,3 +72,33 @@ async def edges_until(dut, prefix: str, n: int) -> tuple[int, int]:
             if first is None:
                 first = edges
     return first, edges
+
+
+# ------------------------------------------------------------------ datapath stimulus (numerics presets)
+def random_params(pr, rng, k):
+    """FixedParams for k components of preset pr: sigmas from half a unit to 40 units of an 8-bit
+    grid, component 0 at the top of every range, component 1 at the bottom with w = 0."""
+    from pymodel import fixed
+
+    lo, hi = -(1 << (pr.bw_mu - 1)), (1 << (pr.bw_mu - 1)) - 1
+    mu = rng.integers(lo, hi + 1, size=(k, 3))
+    sigma = np.exp(rng.uniform(np.log(0.5), np.log(40.0), size=(k, 3))) * 2.0 ** (pr.bw_z - 8)
+    rstd = np.clip(np.round(2.0**pr.f_rstd / sigma), 1, pr.rstd_max).astype(np.int64)
+    w = rng.integers(1, pr.w_max + 1, size=k)
+    mu[0], rstd[0], w[0] = hi, pr.rstd_max, pr.w_max  # extremes
+    if k > 1:
+        mu[1], rstd[1], w[1] = lo, 1, 0
+    fp = fixed.FixedParams(mu=mu, rstd=rstd, w=w)
+    fp.g_frac = fixed.choose_g_frac(pr, fp) if np.any(w) else pr.f_g
+    return fp
+
+
+def random_points(pr, rng, n, fp):
+    """Half the points near the components (within ~1.5 sigma), a quarter anywhere, a quarter at the range limits."""
+    lo, hi = -(1 << (pr.bw_z - 1)), (1 << (pr.bw_z - 1)) - 1
+    which = rng.integers(0, fp.k, n // 2)
+    sigma = 2.0**pr.f_rstd / fp.rstd[which]
+    near = (fp.mu[which] << pr.sh_mu) + np.round(rng.normal(size=(n // 2, 3)) * 1.5 * sigma).astype(np.int64)
+    anyw = rng.integers(lo, hi + 1, (n // 4, 3))
+    edge = rng.choice([lo, hi], size=(n - n // 2 - n // 4, 3))
+    return np.clip(np.vstack([near, anyw, edge]), lo, hi).astype(np.int64)

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 from pathlib import Path
 
 import cocotb
@@ -15,14 +14,12 @@ import pytest
 from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
-from common import edges_until, first_transfer, pause
+from common import edges_until, first_transfer, pause, random_params, random_points
 
 from pymodel import fixed, layout, scenes, spec
 from pymodel.quant import Grid
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / "calprob"))
-from test_calprob import random_params, random_points  # noqa: E402  (the same generators)
 
 MASK64 = (1 << 64) - 1
 
