@@ -19,7 +19,7 @@ JOBS ?= 2
 # Simulator environment exported by the helper (only once the venv exists).
 SIMENV = $(shell $(VPY) -m pymodel.simenv --shell)
 
-.PHONY: help setup system-packages test sim lint run bench clean distclean spec-check
+.PHONY: help setup system-packages test sim lint run synth bench clean distclean spec-check
 
 help:
 	@echo "make setup   - install system packages (apt-get), the venv and pinned Python packages"
@@ -28,6 +28,7 @@ help:
 	@echo "make sim MODULE=m SIM=icarus|verilator - one module's cocotb testbench (tb/m)"
 	@echo "make run     - main job: GMM map of the default room scene (N~90K, K=128, 10 Km + 25 EM)"
 	@echo "make bench   - timing benchmark: fixed-point model and float reference vs scikit-learn"
+	@echo "make synth   - Yosys synth_xilinx of the core at K_MAX=128 (SYNTH_K=, SYNTH_PRESET=)"
 	@echo "make clean   - remove build and output folders"
 
 # ---------------------------------------------------------------- setup
@@ -79,6 +80,12 @@ run: setup
 	$(VENV)/bin/game fit --scene room --k 128 --backend fixed --preset exp5 \
 	  --km-iters 10 --em-iters 25 \
 	  --out $(OUT)/room.gmm --report $(OUT)/room_report.json --plot $(OUT)/room.png
+
+# Yosys synthesis of the core (K_MAX=128, Exp5 unless SYNTH_K / SYNTH_PRESET say otherwise)
+SYNTH_K ?= 128
+SYNTH_PRESET ?= exp5
+synth: setup
+	$(VPY) -m pymodel.synth --preset $(SYNTH_PRESET) --k $(SYNTH_K) --out-dir $(OUT)/synth
 
 bench: setup
 	$(VENV)/bin/game bench --out $(OUT)/bench.json

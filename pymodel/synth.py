@@ -1,0 +1,96 @@
+"""`make synth`: Yosys synth_xilinx (UltraScale+) of the KmEM core with the parameters of a spec
+preset; prints LUT/FF/DSP/BRAM counts against the ZCU102 and the paper's Table II, and the
+longest combinational path (ltp), and fails on latches or combinational loops."""
+
+from __future__ import annotations
+
+import argparse
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from . import spec
+from .io import write_json
+
+RTL = Path(__file__).resolve().parent.parent / "rtl"
+CORE = ["kmem_core", "calprob", "allocate_resp", "recip_unit", "collect_stat", "axis_fifo"]
+ZCU102 = {"LUT": 274_080, "FF": 548_160, "DSP": 2_520, "BRAM": 1_824}
+DEFAULT_SH_U = -4  # rtl/kmem_core.v and rtl/calprob.v
+PAPER_TABLE2 = {"LUT": 0.64, "FF": 0.08, "DSP": 0.20, "BRAM": 0.09}  # GAME at K = 128
+
+
+def core_parameters(preset: str, k_max: int) -> dict:
+    p = spec.preset(preset)
+    return dict(K_MAX=k_max, BW_Z=p.bw_z, BW_MU=p.bw_mu, BW_RSTD=p.bw_rstd, BW_PI=p.bw_pi, BW_G=p.bw_g,
+                BW_DIST=p.bw_dist, BW_R=p.bw_r, BW_S=p.bw_s, SH_MU=p.sh_mu, SH_U=p.sh_u, SH_LUT=p.sh_lut,
+                SH_A=p.sh_A, SH_TAU=p.sh_tau, ACC_ETA=p.acc_eta, ACC_RHO=p.acc_rho, ACC_TAU=p.acc_tau,
+                CNT_WIDTH=p.log2_n_max + 1)
+
+
+def script(preset: str, k_max: int) -> str:
+    srcs = " ".join(str(RTL / f"{m}.v") for m in CORE)
+    params = core_parameters(preset, k_max)
+    # Yosys 0.23's chparam cannot parse a negative value; the only negative one (SH_U = -4, a left
+    # shift, Exp3 and Exp5) is the RTL default, so it is left to the default
+    if params["SH_U"] < 0:
+        if params["SH_U"] != DEFAULT_SH_U:
+            raise ValueError(f"SH_U = {params['SH_U']}: Yosys cannot set negative parameters")
+        del params["SH_U"]
+    chp = " ".join(f"-set {k} {v}" for k, v in params.items())
+    return "\n".join([
+        f"read_verilog -sv -I{RTL} {srcs}",
+        f"chparam {chp} kmem_core",
+        "synth_xilinx -family xcup -top kmem_core -flatten",
+        "check -assert",
+        "tee -o stat.txt stat",
+        "tee -o ltp.txt ltp -noff",
+    ]) + "\n"
+
+
+def parse_stat(text: str) -> dict:
+    cells = {m.group(1): int(m.group(2)) for m in re.finditer(r"^\s+(\w+)\s+(\d+)\s*$", text, re.M)}
+    lut = sum(v for k, v in cells.items() if re.fullmatch(r"LUT[1-6]", k))
+    ff = sum(v for k, v in cells.items() if re.fullmatch(r"FD[CPRSE]E?", k))
+    bram = cells.get("RAMB36E2", 0) + 0.5 * cells.get("RAMB18E2", 0)
+    lutram = sum(v for k, v in cells.items() if k.startswith("RAM") and not k.startswith("RAMB"))
+    return {"LUT": lut, "FF": ff, "DSP": cells.get("DSP48E2", 0), "BRAM": bram, "LUTRAM_cells": lutram,
+            "SRL": cells.get("SRL16E", 0) + cells.get("SRLC32E", 0), "cells": cells}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m pymodel.synth", description=__doc__.splitlines()[0])
+    ap.add_argument("--preset", default="exp5")
+    ap.add_argument("--k", type=int, default=128)
+    ap.add_argument("--out-dir", default="out/synth")
+    a = ap.parse_args(argv)
+    out = Path(a.out_dir) / f"{a.preset}-k{a.k}"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "synth.ys").write_text(script(a.preset, a.k))
+    t0 = time.perf_counter()
+    r = subprocess.run(["yosys", "-q", "-l", "yosys.log", "synth.ys"], cwd=out)
+    wall = time.perf_counter() - t0
+    log = (out / "yosys.log").read_text(errors="replace")
+    if r.returncode != 0:
+        print(f"synth: yosys failed (see {out / 'yosys.log'})", file=sys.stderr)
+        return 1
+    if re.search(r"\$_DLATCH|Latch inferred", log):
+        print("synth: a latch was inferred", file=sys.stderr)
+        return 1
+    st = parse_stat((out / "stat.txt").read_text())
+    m = re.search(r"Longest topological path in \S+ \(length=(\d+)\)", (out / "ltp.txt").read_text())
+    st["ltp"] = int(m.group(1)) if m else None
+    st["wall_s"] = round(wall, 1)
+    print(f"Yosys synth_xilinx -family xcup, kmem_core, {a.preset}, K_MAX = {a.k} ({wall:.0f} s)")
+    print("| resource | used | ZCU102 | share | paper (GAME, K=128) |")
+    print("|---|---:|---:|---:|---:|")
+    for key in ("LUT", "FF", "DSP", "BRAM"):
+        print(f"| {key} | {st[key]:g} | {ZCU102[key]:,} | {st[key] / ZCU102[key]:.1%} | {PAPER_TABLE2[key]:.0%} |")
+    print(f"longest combinational path (ltp): {st['ltp']} cells; SRLs {st['SRL']}, LUT-RAM cells {st['LUTRAM_cells']}")
+    write_json(out / "synth.json", {"preset": a.preset, "k_max": a.k, **st})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
