@@ -170,15 +170,14 @@ integer n;
 
 always @* begin
     word = 64'd0;
+    for (n = 0; n < K_MAX; n = n + 1) begin
+        if (rec == n[KW-1:0] && rec != k_active && field != 3'd7) begin
+            word = rec_words[n][field*64 +: 64];
+        end
+    end
     if (rec == k_active) begin
         if (field == 3'd0) word = {{(64-CNT_WIDTH){1'b0}}, dropped_reg};
         if (field == 3'd1) word = {{(64-CNT_WIDTH){1'b0}}, points_reg};
-    end else begin
-        for (n = 0; n < K_MAX; n = n + 1) begin
-            if (rec == n[KW-1:0] && field != 3'd7) begin
-                word = rec_words[n][field*64 +: 64];
-            end
-        end
     end
 end
 
