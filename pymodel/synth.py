@@ -75,10 +75,11 @@ def main(argv=None) -> int:
     if r.returncode != 0:
         print(f"synth: yosys failed (see {out / 'yosys.log'})", file=sys.stderr)
         return 1
-    if re.search(r"\$_DLATCH|Latch inferred", log):
-        print("synth: a latch was inferred", file=sys.stderr)
-        return 1
     st = parse_stat((out / "stat.txt").read_text())
+    latches = [k for k in st["cells"] if k in ("LDCE", "LDPE") or "DLATCH" in k]
+    if latches or re.search(r"^Latch inferred", log, re.M):
+        print(f"synth: a latch was inferred ({latches or 'see yosys.log'})", file=sys.stderr)
+        return 1
     m = re.search(r"Longest topological path in \S+ \(length=(\d+)\)", (out / "ltp.txt").read_text())
     st["ltp"] = int(m.group(1)) if m else None
     st["wall_s"] = round(wall, 1)
