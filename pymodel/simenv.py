@@ -139,6 +139,7 @@ def run_cocotb(*, sim: str, toplevel: str, test_module: str, test_dir: Path, par
                sources: list[Path] | None = None, testcase: str | None = None, seed: int | None = None) -> None:
     """Build ``toplevel`` from rtl/ with ``parameters`` and run the cocotb ``test_module`` on ``sim``.
 
+    ``seed`` defaults to $GAME_SEED (replay a logged run), else cocotb picks one and logs it.
     WAVES=1 in the environment dumps waveforms (FST on Verilator, the simulator's default on
     Icarus). Fails (AssertionError) unless at least one test ran and none failed.
     """
@@ -148,6 +149,8 @@ def run_cocotb(*, sim: str, toplevel: str, test_module: str, test_dir: Path, par
     from cocotb_tools.runner import get_results, get_runner
 
     parameters = dict(parameters or {})
+    if seed is None and os.environ.get("GAME_SEED"):
+        seed = int(os.environ["GAME_SEED"])
     waves = os.environ.get("WAVES", "0") not in ("", "0")
     runner = get_runner(sim)
     build_dir = Path(test_dir) / "sim_build" / (case_name(sim, parameters) + ("-waves" if waves else ""))

@@ -316,3 +316,29 @@ def phi_lut_verilog(name: str | None = None) -> str:
             out.append(f"            {iw}'d{i}: phi_lut = {p.bw_phi}'d{int(v)};")
     out += [f"            default: phi_lut = {p.bw_phi}'d0;", "        endcase", "    end", "endfunction", ""]
     return "\n".join(out)
+
+
+# ------------------------------------------------------------------ RTL parameter sets
+# Verilog parameter -> Preset field; one table for every module, the testbenches and make synth
+_RTL_PARAM = {
+    "BW_Z": "bw_z", "BW_MU": "bw_mu", "BW_RSTD": "bw_rstd", "BW_PI": "bw_pi", "BW_G": "bw_g",
+    "BW_DIST": "bw_dist", "BW_R": "bw_r", "BW_S": "bw_s", "SH_MU": "sh_mu", "SH_U": "sh_u",
+    "SH_LUT": "sh_lut", "SH_A": "sh_A", "SH_TAU": "sh_tau", "ACC_ETA": "acc_eta", "ACC_RHO": "acc_rho",
+    "ACC_TAU": "acc_tau",
+}
+RTL_MODULE_PARAMS = {
+    "calprob": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "SH_MU", "SH_U", "SH_LUT", "SH_A"],
+    "allocate_resp": ["BW_G", "BW_DIST", "BW_R", "BW_S"],
+    "collect_stat": ["BW_Z", "BW_R", "SH_TAU", "ACC_ETA", "ACC_RHO", "ACC_TAU", "CNT_WIDTH"],
+    "kmem_core": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "BW_R", "BW_S", "SH_MU", "SH_U",
+                  "SH_LUT", "SH_A", "SH_TAU", "ACC_ETA", "ACC_RHO", "ACC_TAU", "CNT_WIDTH"],
+}
+
+
+def rtl_parameters(module: str, preset_name: str, k_max: int) -> dict:
+    """The Verilog parameters of ``module`` for a preset and K_MAX, derived from spec.json."""
+    p = preset(preset_name)
+    out = {"K_MAX": k_max}
+    for name in RTL_MODULE_PARAMS[module]:
+        out[name] = p.log2_n_max + 1 if name == "CNT_WIDTH" else getattr(p, _RTL_PARAM[name])
+    return out

@@ -21,17 +21,9 @@ DEFAULT_SH_U = -4  # rtl/kmem_core.v and rtl/calprob.v
 PAPER_TABLE2 = {"LUT": 0.64, "FF": 0.08, "DSP": 0.20, "BRAM": 0.09}  # GAME at K = 128
 
 
-def core_parameters(preset: str, k_max: int) -> dict:
-    p = spec.preset(preset)
-    return dict(K_MAX=k_max, BW_Z=p.bw_z, BW_MU=p.bw_mu, BW_RSTD=p.bw_rstd, BW_PI=p.bw_pi, BW_G=p.bw_g,
-                BW_DIST=p.bw_dist, BW_R=p.bw_r, BW_S=p.bw_s, SH_MU=p.sh_mu, SH_U=p.sh_u, SH_LUT=p.sh_lut,
-                SH_A=p.sh_A, SH_TAU=p.sh_tau, ACC_ETA=p.acc_eta, ACC_RHO=p.acc_rho, ACC_TAU=p.acc_tau,
-                CNT_WIDTH=p.log2_n_max + 1)
-
-
 def script(preset: str, k_max: int) -> str:
     srcs = " ".join(str(RTL / f"{m}.v") for m in CORE)
-    params = core_parameters(preset, k_max)
+    params = spec.rtl_parameters("kmem_core", preset, k_max)
     # Yosys 0.23's chparam cannot parse a negative value; the only negative one (SH_U = -4, a left
     # shift, Exp3 and Exp5) is the RTL default, so it is left to the default
     if params["SH_U"] < 0:

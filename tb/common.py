@@ -102,3 +102,32 @@ def random_points(pr, rng, n, fp):
     anyw = rng.integers(lo, hi + 1, (n // 4, 3))
     edge = rng.choice([lo, hi], size=(n - n // 2 - n // 4, 3))
     return np.clip(np.vstack([near, anyw, edge]), lo, hi).astype(np.int64)
+
+
+# ------------------------------------------------------------------ packing and the parameter port
+def pack(row, width: int) -> int:
+    """Fields (two's complement, ``width`` bits each, field 0 lowest) -> one bus word."""
+    m = (1 << width) - 1
+    return sum((int(v) & m) << (i * width) for i, v in enumerate(row))
+
+
+def pack_rows(rows, width: int) -> list[int]:
+    return [pack(row, width) for row in rows]
+
+
+def unpack_rows(words, width: int, fields: int) -> np.ndarray:
+    """Bus words -> (len(words), fields) unsigned fields of ``width`` bits."""
+    m = (1 << width) - 1
+    return np.array([[(int(w) >> (i * width)) & m for i in range(fields)] for w in words], dtype=np.int64)
+
+
+async def write_params(dut, pr, fp) -> None:
+    """Drive the parameter write port (param_wr_*) with FixedParams fp, one component per clock."""
+    for k in range(fp.k):
+        dut.param_wr_en.value = 1
+        dut.param_wr_k.value = k
+        dut.param_wr_mu.value = pack(fp.mu[k], pr.bw_mu)
+        dut.param_wr_rstd.value = pack(fp.rstd[k], pr.bw_rstd)
+        dut.param_wr_w.value = int(fp.w[k])
+        await RisingEdge(dut.clk)
+    dut.param_wr_en.value = 0

@@ -14,7 +14,7 @@ import pytest
 from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
-from common import edges_until, first_transfer, pause
+from common import edges_until, first_transfer, pack_rows, pause, unpack_rows
 
 from pymodel import fixed, spec
 
@@ -40,11 +40,10 @@ class TB:
         await RisingEdge(self.dut.clk)
 
     def pack(self, v):
-        return [sum(int(x) << (i * self.bw_v) for i, x in enumerate(row)) for row in v]
+        return pack_rows(v, self.bw_v)
 
     def unpack(self, words):
-        m = (1 << self.pr.bw_r) - 1
-        return np.array([[(w >> (i * self.pr.bw_r)) & m for i in range(self.k_max)] for w in words], dtype=np.int64)
+        return unpack_rows(words, self.pr.bw_r, self.k_max)
 
     async def run(self, v, alg, k_active):
         """Send values v (N, K_MAX), compare r and dropped with the model."""
@@ -117,10 +116,6 @@ async def run_test_throughput_and_latency(dut):
     await task
 
 
-def rtl_parameters(preset: str, k_max: int) -> dict:
-    p = spec.preset(preset)
-    return dict(K_MAX=k_max, BW_G=p.bw_g, BW_DIST=p.bw_dist, BW_R=p.bw_r, BW_S=p.bw_s)
-
 
 CASES = [("exp5", 4), ("exp5", 5), ("exp2", 3), ("exp3", 1)]
 
@@ -132,6 +127,5 @@ def test_allocate_resp(sim, preset, k_max, monkeypatch):
 
     monkeypatch.setenv("GAME_PRESET", preset)
     run_cocotb(sim=sim, toplevel="allocate_resp", test_module="test_allocate_resp", test_dir=HERE,
-               parameters=rtl_parameters(preset, k_max),
-               sources=[Path(__file__).resolve().parents[2] / "rtl" / f for f in ("allocate_resp.v", "recip_unit.v")],
-               seed=int(os.environ["GAME_SEED"]) if os.environ.get("GAME_SEED") else None)
+               parameters=spec.rtl_parameters("allocate_resp", preset, k_max),
+               sources=[Path(__file__).resolve().parents[2] / "rtl" / f for f in ("allocate_resp.v", "recip_unit.v")])

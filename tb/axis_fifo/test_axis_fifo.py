@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import random
 from pathlib import Path
 
@@ -106,5 +105,4 @@ CASES = [dict(DATA_WIDTH=8, DEPTH=4), dict(DATA_WIDTH=64, DEPTH=32)]
 def test_axis_fifo(sim, parameters):
     from pymodel.simenv import run_cocotb
 
-    run_cocotb(sim=sim, toplevel="axis_fifo", test_module="test_axis_fifo", test_dir=HERE, parameters=parameters,
-               seed=int(os.environ["GAME_SEED"]) if os.environ.get("GAME_SEED") else None)
+    run_cocotb(sim=sim, toplevel="axis_fifo", test_module="test_axis_fifo", test_dir=HERE, parameters=parameters)

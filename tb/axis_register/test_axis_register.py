@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import random
 from pathlib import Path
 
@@ -99,4 +98,4 @@ def test_axis_register(sim, parameters):
     from pymodel.simenv import run_cocotb
 
     run_cocotb(sim=sim, toplevel="axis_register", test_module="test_axis_register", test_dir=HERE,
-               parameters=parameters, seed=int(os.environ["GAME_SEED"]) if os.environ.get("GAME_SEED") else None)
+               parameters=parameters)

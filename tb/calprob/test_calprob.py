@@ -13,7 +13,16 @@ import pytest
 from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
-from common import edges_until, first_transfer, pause, random_params, random_points
+from common import (
+    edges_until,
+    first_transfer,
+    pack_rows,
+    pause,
+    random_params,
+    random_points,
+    unpack_rows,
+    write_params,
+)
 
 from pymodel import fixed, spec
 
@@ -43,27 +52,17 @@ class TB:
 
     async def load(self, fp: fixed.FixedParams):
         pr, d = self.pr, self.dut
-        mm, rm = (1 << pr.bw_mu) - 1, (1 << pr.bw_rstd) - 1
-        for k in range(self.k_max):
-            d.param_wr_en.value = 1
-            d.param_wr_k.value = k
-            d.param_wr_mu.value = sum((int(v) & mm) << (i * pr.bw_mu) for i, v in enumerate(fp.mu[k]))
-            d.param_wr_rstd.value = sum((int(v) & rm) << (i * pr.bw_rstd) for i, v in enumerate(fp.rstd[k]))
-            d.param_wr_w.value = int(fp.w[k])
-            await RisingEdge(d.clk)
-        d.param_wr_en.value = 0
+        await write_params(d, pr, fp)
         d.g_shift.value = fixed.g_shift(pr, fp)
         await RisingEdge(d.clk)
 
     async def run(self, z, fp, alg):
         pr = self.pr
         self.dut.alg.value = alg
-        zm = (1 << pr.bw_z) - 1
-        words = [sum((int(v) & zm) << (i * pr.bw_z) for i, v in enumerate(row)) for row in z]
+        words = pack_rows(z, pr.bw_z)
         self.source.send_nowait(AxiStreamFrame(tdata=words))
         rx = await self.sink.recv()
-        m = (1 << self.bw_v) - 1
-        got = np.array([[(w >> (k * self.bw_v)) & m for k in range(self.k_max)] for w in rx.tdata], dtype=np.int64)
+        got = unpack_rows(rx.tdata, self.bw_v, self.k_max)
         want = fixed.calprob_em(pr, z, fp) if alg == 0 else fixed.calprob_km(pr, z, fp.mu)
         bad = np.argwhere(got != want)
         assert bad.size == 0, f"{len(bad)} mismatches (alg {alg}), first (point, k, got, want): " + str(
@@ -108,11 +107,6 @@ async def run_test_throughput_and_latency(dut):
     await task
 
 
-def rtl_parameters(preset: str, k_max: int) -> dict:
-    p = spec.preset(preset)
-    return dict(K_MAX=k_max, BW_Z=p.bw_z, BW_MU=p.bw_mu, BW_RSTD=p.bw_rstd, BW_PI=p.bw_pi, BW_G=p.bw_g,
-                BW_DIST=p.bw_dist, SH_MU=p.sh_mu, SH_U=p.sh_u, SH_LUT=p.sh_lut, SH_A=p.sh_A)
-
 
 CASES = [("exp5", 4), ("exp2", 2), ("exp4", 3), ("exp3", 1)]
 
@@ -124,5 +118,4 @@ def test_calprob(sim, preset, k_max, monkeypatch):
 
     monkeypatch.setenv("GAME_PRESET", preset)
     run_cocotb(sim=sim, toplevel="calprob", test_module="test_calprob", test_dir=HERE,
-               parameters=rtl_parameters(preset, k_max),
-               seed=int(os.environ["GAME_SEED"]) if os.environ.get("GAME_SEED") else None)
+               parameters=spec.rtl_parameters("calprob", preset, k_max))

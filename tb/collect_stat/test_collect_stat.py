@@ -14,7 +14,7 @@ import pytest
 from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
-from common import edges_until, first_transfer
+from common import edges_until, first_transfer, pack_rows
 
 from pymodel import fixed, layout, spec
 
@@ -50,9 +50,8 @@ class TB:
         """Send one pass, return the statistics words, check them against the model."""
         pr = self.pr
         self.dut.k_active.value = k_active
-        r_words = [sum(int(v) << (i * pr.bw_r) for i, v in enumerate(row)) for row in r]
-        zmask = (1 << pr.bw_z) - 1
-        z_words = [sum((int(v) & zmask) << (i * pr.bw_z) for i, v in enumerate(row)) for row in z]
+        r_words = pack_rows(r, pr.bw_r)
+        z_words = pack_rows(z, pr.bw_z)
         self.r_src.send_nowait(AxiStreamFrame(tdata=r_words, tuser=[int(d) for d in dropped]))
         self.z_src.send_nowait(AxiStreamFrame(tdata=z_words))
         rx = await self.sink.recv()
@@ -131,12 +130,6 @@ async def run_test_throughput_and_latency(dut):
 
 
 # ------------------------------------------------------------------ pytest entry
-def rtl_parameters(preset: str, k_max: int) -> dict:
-    """The module's parameters, from the spec (one source of truth for widths)."""
-    p = spec.preset(preset)
-    return dict(K_MAX=k_max, BW_Z=p.bw_z, BW_R=p.bw_r, SH_TAU=p.sh_tau, ACC_ETA=p.acc_eta, ACC_RHO=p.acc_rho,
-                ACC_TAU=p.acc_tau, CNT_WIDTH=p.log2_n_max + 1)
-
 
 CASES = [("exp5", 4), ("exp2", 3), ("exp5", 1)]
 
@@ -148,5 +141,4 @@ def test_collect_stat(sim, preset, k_max, monkeypatch):
 
     monkeypatch.setenv("GAME_PRESET", preset)
     run_cocotb(sim=sim, toplevel="collect_stat", test_module="test_collect_stat", test_dir=HERE,
-               parameters=rtl_parameters(preset, k_max),
-               seed=int(os.environ["GAME_SEED"]) if os.environ.get("GAME_SEED") else None)
+               parameters=spec.rtl_parameters("collect_stat", preset, k_max))

@@ -14,7 +14,7 @@ import pytest
 from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
-from common import edges_until, first_transfer, pause, random_params, random_points
+from common import edges_until, first_transfer, pack_rows, pause, random_params, random_points, write_params
 
 from pymodel import fixed, layout, scenes, spec
 from pymodel.quant import Grid
@@ -47,15 +47,7 @@ class TB:
     async def load(self, fp, alg, k_active):
         """What the parameter loader will do: one component per clock, then the pass settings."""
         pr, d = self.pr, self.dut
-        mm, rm = (1 << pr.bw_mu) - 1, (1 << pr.bw_rstd) - 1
-        for k in range(fp.k):
-            d.param_wr_en.value = 1
-            d.param_wr_k.value = k
-            d.param_wr_mu.value = sum((int(v) & mm) << (i * pr.bw_mu) for i, v in enumerate(fp.mu[k]))
-            d.param_wr_rstd.value = sum((int(v) & rm) << (i * pr.bw_rstd) for i, v in enumerate(fp.rstd[k]))
-            d.param_wr_w.value = int(fp.w[k])
-            await RisingEdge(d.clk)
-        d.param_wr_en.value = 0
+        await write_params(d, pr, fp)
         d.alg.value = alg
         d.k_active.value = k_active
         d.g_shift.value = fixed.g_shift(pr, fp) if alg == 0 else 0
@@ -63,8 +55,7 @@ class TB:
 
     async def run_pass(self, z, fp, alg, k_active):
         pr = self.pr
-        zm = (1 << pr.bw_z) - 1
-        words = [sum((int(v) & zm) << (i * pr.bw_z) for i, v in enumerate(row)) for row in z]
+        words = pack_rows(z, pr.bw_z)
         self.source.send_nowait(AxiStreamFrame(tdata=words))
         rx = await self.sink.recv()
         act = fixed.FixedParams(mu=fp.mu[:k_active], rstd=fp.rstd[:k_active], w=fp.w[:k_active], g_frac=fp.g_frac)
@@ -128,13 +119,6 @@ async def run_test_scene_schedule_and_throughput(dut):
         assert st.equal(res.stats[i])
 
 
-def rtl_parameters(preset: str, k_max: int) -> dict:
-    p = spec.preset(preset)
-    return dict(K_MAX=k_max, BW_Z=p.bw_z, BW_MU=p.bw_mu, BW_RSTD=p.bw_rstd, BW_PI=p.bw_pi, BW_G=p.bw_g,
-                BW_DIST=p.bw_dist, BW_R=p.bw_r, BW_S=p.bw_s, SH_MU=p.sh_mu, SH_U=p.sh_u, SH_LUT=p.sh_lut,
-                SH_A=p.sh_A, SH_TAU=p.sh_tau, ACC_ETA=p.acc_eta, ACC_RHO=p.acc_rho, ACC_TAU=p.acc_tau,
-                CNT_WIDTH=p.log2_n_max + 1)
-
 
 CASES = [("exp5", 8), ("exp2", 4)]
 RTL = Path(__file__).resolve().parents[2] / "rtl"
@@ -148,5 +132,4 @@ def test_kmem_core(sim, preset, k_max, monkeypatch):
 
     monkeypatch.setenv("GAME_PRESET", preset)
     run_cocotb(sim=sim, toplevel="kmem_core", test_module="test_kmem_core", test_dir=HERE,
-               parameters=rtl_parameters(preset, k_max), sources=SOURCES,
-               seed=int(os.environ["GAME_SEED"]) if os.environ.get("GAME_SEED") else None)
+               parameters=spec.rtl_parameters("kmem_core", preset, k_max), sources=SOURCES)

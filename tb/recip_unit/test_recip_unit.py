@@ -3,7 +3,6 @@ idle x backpressure; edge values; throughput and the stated latency; tuser passe
 
 from __future__ import annotations
 
-import os
 import random
 from pathlib import Path
 
@@ -109,5 +108,4 @@ CASES = [dict(S_WIDTH=24, USER_WIDTH=8), dict(S_WIDTH=17, USER_WIDTH=1)]
 def test_recip_unit(sim, parameters):
     from pymodel.simenv import run_cocotb
 
-    run_cocotb(sim=sim, toplevel="recip_unit", test_module="test_recip_unit", test_dir=HERE, parameters=parameters,
-               seed=int(os.environ["GAME_SEED"]) if os.environ.get("GAME_SEED") else None)
+    run_cocotb(sim=sim, toplevel="recip_unit", test_module="test_recip_unit", test_dir=HERE, parameters=parameters)
