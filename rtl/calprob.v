@@ -18,6 +18,8 @@
  * Components k >= k_active produce words that AllocateResp ignores.
  * The pipeline advances when its output register is free (backpressure stalls
  * it, nothing is lost). tlast passes through.
+ * The |d| product of stage 2 is shared: its second operand is rstd (EM) or |d|
+ * (K-means), so each axis needs one multiplier for both modes.
  * Latency: 8 cycles (d; products; u and D; phi look-up; two Phi products; A*Phi;
  * g with its shift), from the input transfer to m_axis_tvalid.
  */
@@ -77,6 +79,9 @@ localparam BW_V = BW_G > BW_DIST ? BW_G : BW_DIST;
 localparam KIW = K_MAX > 1 ? $clog2(K_MAX) : 1;
 localparam BW_D = BW_Z + 1;
 localparam BW_P = BW_D + BW_RSTD;  // |d| * rstd (|d| < 2^BW_Z + ...: BW_D bits unsigned suffice)
+// one product per axis serves both modes: EM |d| * rstd, K-means |d| * |d| = d^2
+localparam BW_MB = BW_RSTD > BW_D ? BW_RSTD : BW_D;
+localparam BW_M = BW_D + BW_MB;
 localparam BW_A = 32;
 localparam BW_AF = BW_PI + 3 * BW_RSTD;
 localparam STAGES = 8;
@@ -137,9 +142,8 @@ generate
 
         // stage 1: d
         reg signed [BW_D-1:0] d1 [0:2];
-        // stage 2: |d| * rstd, d^2
-        reg [BW_P-1:0] p2 [0:2];
-        reg [2*BW_D-1:0] sq2 [0:2];
+        // stage 2: |d| * rstd (EM) or |d| * |d| (K-means), one multiplier per axis
+        reg [BW_M-1:0] m2 [0:2];
         // stage 3: u, D
         reg [14:0] u3 [0:2];
         reg [BW_DIST-1:0] dist3;
@@ -155,14 +159,15 @@ generate
             wire signed [BW_Z-1:0] zj = s_axis_tdata[j*BW_Z +: BW_Z];
             wire signed [BW_D-1:0] mu_g = BW_D'(mu_reg[j]) <<< SH_MU;
             wire [BW_D-1:0] mag = d1[j][BW_D-1] ? BW_D'(-d1[j]) : BW_D'(d1[j]);
-            wire [BW_P+16:0] u_full = SH_U > 0 ? ({17'd0, p2[j]} + ((BW_P+17)'(1) << (SH_U > 0 ? SH_U - 1 : 0))) >> SH_U
-                                               : {17'd0, p2[j]} << (SH_U < 0 ? -SH_U : 0);
+            wire [BW_MB-1:0] m_b = alg ? BW_MB'(mag) : BW_MB'(rstd_reg[j]);
+            wire [BW_P-1:0] p2 = m2[j][BW_P-1:0];  // EM: < 2^BW_P
+            wire [BW_P+16:0] u_full = SH_U > 0 ? ({17'd0, p2} + ((BW_P+17)'(1) << (SH_U > 0 ? SH_U - 1 : 0))) >> SH_U
+                                               : {17'd0, p2} << (SH_U < 0 ? -SH_U : 0);
             wire [14:0] idx_full = u3[j] >> SH_LUT;
             always @(posedge clk) begin
                 if (advance) begin
                     d1[j] <= BW_D'(zj) - mu_g;
-                    p2[j] <= BW_P'(mag) * BW_P'(rstd_reg[j]);
-                    sq2[j] <= (2*BW_D)'($signed(d1[j]) * $signed(d1[j]));
+                    m2[j] <= BW_M'(mag) * BW_M'(m_b);
                     u3[j] <= u_full > (BW_P+17)'(15'h7fff) ? 15'h7fff : u_full[14:0];
                     phi4[j] <= idx_full < 15'd512 ? phi_lut(idx_full[8:0]) : 16'd0;
                 end
@@ -177,7 +182,7 @@ generate
 
         always @(posedge clk) begin
             if (advance) begin
-                dist3 <= BW_DIST'(sq2[0]) + BW_DIST'(sq2[1]) + BW_DIST'(sq2[2]);
+                dist3 <= BW_DIST'(m2[0]) + BW_DIST'(m2[1]) + BW_DIST'(m2[2]);
                 dist4 <= dist3;
                 t5 <= 16'((t_full + 32'd32768) >> 16);
                 phi2_5 <= phi4[2];
