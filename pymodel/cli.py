@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import spec
+from . import regmap, spec
 from .io import InputError, write_json
 
 
@@ -124,6 +124,10 @@ def cmd_spec(args) -> int:
         sys.stdout.write(spec.phi_lut_hex(args.phi_hex))
     elif args.phi_vh:
         sys.stdout.write(spec.phi_lut_verilog())
+    elif args.regs_vh:
+        sys.stdout.write(regmap.verilog_header())
+    elif args.regs_md:
+        print(regmap.markdown())
     elif args.json:
         print(json.dumps(spec.preset(args.json).as_dict(), indent=2))
     elif args.check_docs:
@@ -305,6 +309,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--verilog", metavar="PRESET", help="Verilog localparams of a preset")
     g.add_argument("--phi-hex", metavar="PRESET", help="$readmemh image of the phi LUT")
     g.add_argument("--phi-vh", action="store_true", help="the phi LUT as a Verilog function (rtl/phi_lut.vh)")
+    g.add_argument("--regs-vh", action="store_true", help="register map localparams (rtl/kmem_regs.vh)")
+    g.add_argument("--regs-md", action="store_true", help="register map table (docs/registers.md)")
     g.add_argument("--json", metavar="PRESET", help="all fields of a preset as JSON")
     g.add_argument("--check-docs", metavar="FILE", help="fail if FILE lacks the current table")
     s.set_defaults(func=cmd_spec)

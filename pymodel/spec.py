@@ -332,13 +332,24 @@ RTL_MODULE_PARAMS = {
     "collect_stat": ["BW_Z", "BW_R", "SH_TAU", "ACC_ETA", "ACC_RHO", "ACC_TAU", "CNT_WIDTH"],
     "kmem_core": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "BW_R", "BW_S", "SH_MU", "SH_U",
                   "SH_LUT", "SH_A", "SH_TAU", "ACC_ETA", "ACC_RHO", "ACC_TAU", "CNT_WIDTH"],
+    "kmem_top": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "BW_R", "BW_S", "SH_MU", "SH_U",
+                 "SH_LUT", "SH_A", "SH_TAU", "ACC_ETA", "ACC_RHO", "ACC_TAU", "LOG2_N_MAX"],
+    "point_unpack": ["BW_Z", "EB", "N_WIDTH"],
+    "param_load": ["BW_MU", "BW_RSTD", "BW_PI", "EB"],
+}
+# parameters that are not a Preset field: name -> function of (module, preset)
+_RTL_DERIVED = {
+    "CNT_WIDTH": lambda m, p: p.log2_n_max + 1,
+    "N_WIDTH": lambda m, p: p.log2_n_max + 1,
+    "LOG2_N_MAX": lambda m, p: p.log2_n_max,
+    "EB": lambda m, p: p.point_elem_bytes if m == "point_unpack" else p.param_elem_bytes,
 }
 
 
 def rtl_parameters(module: str, preset_name: str, k_max: int) -> dict:
     """The Verilog parameters of ``module`` for a preset and K_MAX, derived from spec.json."""
     p = preset(preset_name)
-    out = {"K_MAX": k_max}
+    out = {} if module == "point_unpack" else {"K_MAX": k_max}
     for name in RTL_MODULE_PARAMS[module]:
-        out[name] = p.log2_n_max + 1 if name == "CNT_WIDTH" else getattr(p, _RTL_PARAM[name])
+        out[name] = _RTL_DERIVED[name](module, p) if name in _RTL_DERIVED else getattr(p, _RTL_PARAM[name])
     return out

@@ -1,0 +1,200 @@
+`resetall
+`timescale 1ns / 1ps
+`default_nettype none
+
+/*
+ * AXI4 read engine of GetData and the parameter load: reads `beats` data beats
+ * from `addr` and streams them out in order.
+ *
+ * INCR bursts of full-width beats, split at 4 KiB boundaries and at
+ * MAX_BURST_LEN beats; the address must be aligned to the beat. Several reads
+ * are outstanding at once: a burst is requested only when the FIFO has room for
+ * all of its beats not already reserved, so R is never back-pressured by a full
+ * FIFO and the read channel streams at full rate while memory answers.
+ *
+ * Output: one beat per transfer; tlast on the last beat of the transfer; tuser
+ * set on a beat whose response was SLVERR/DECERR. `err` is sticky per transfer
+ * (cleared by start).
+ * cancel: stop requesting, drop every beat still due (the output stays idle)
+ * and go idle once all requested beats have arrived. busy is high from start
+ * until the last beat has arrived (normal) or all are dropped (cancel); the FIFO
+ * may still hold beats for the consumer when busy falls in normal operation.
+ * start is honoured only while !busy.
+ */
+module axi_rd_dma #
+(
+    parameter DATA_WIDTH = 128,
+    parameter ADDR_WIDTH = 40,
+    parameter ID_WIDTH = 1,
+    parameter LEN_WIDTH = 20,
+    // 1..256 (AXI4 INCR)
+    parameter MAX_BURST_LEN = 64,
+    // beats; at least MAX_BURST_LEN, a power of two
+    parameter FIFO_DEPTH = 256
+)
+(
+    input  wire                   clk,
+    input  wire                   rst,
+
+    /*
+     * Command
+     */
+    input  wire                   start,
+    input  wire [ADDR_WIDTH-1:0]  addr,
+    input  wire [LEN_WIDTH-1:0]   beats,
+    input  wire                   cancel,
+    output wire                   busy,
+    output wire                   err,
+
+    /*
+     * Beats out
+     */
+    output wire [DATA_WIDTH-1:0]  m_axis_tdata,
+    output wire                   m_axis_tuser,
+    output wire                   m_axis_tlast,
+    output wire                   m_axis_tvalid,
+    input  wire                   m_axis_tready,
+
+    /*
+     * AXI4 read master
+     */
+    output wire [ID_WIDTH-1:0]    m_axi_arid,
+    output wire [ADDR_WIDTH-1:0]  m_axi_araddr,
+    output wire [7:0]             m_axi_arlen,
+    output wire [2:0]             m_axi_arsize,
+    output wire [1:0]             m_axi_arburst,
+    output wire                   m_axi_arvalid,
+    input  wire                   m_axi_arready,
+    input  wire [ID_WIDTH-1:0]    m_axi_rid,
+    input  wire [DATA_WIDTH-1:0]  m_axi_rdata,
+    input  wire [1:0]             m_axi_rresp,
+    input  wire                   m_axi_rlast,
+    input  wire                   m_axi_rvalid,
+    output wire                   m_axi_rready
+);
+
+localparam BYTES = DATA_WIDTH / 8;
+localparam BSH = $clog2(BYTES);
+localparam CW = $clog2(FIFO_DEPTH) + 1;
+localparam BLW = $clog2(MAX_BURST_LEN) + 1;
+localparam MW = LEN_WIDTH > 13 ? LEN_WIDTH : 13;
+
+initial begin
+    if (BYTES * 8 != DATA_WIDTH || (1 << BSH) != BYTES || BYTES > 4096 || MAX_BURST_LEN < 1
+            || MAX_BURST_LEN > 256 || FIFO_DEPTH < MAX_BURST_LEN || (1 << (CW - 1)) != FIFO_DEPTH) begin
+        $error("bad parameters (instance %m)");
+        $finish;
+    end
+end
+
+reg [ADDR_WIDTH-1:0] addr_reg;
+reg [LEN_WIDTH-1:0] req_left_reg;   // beats not yet requested
+reg [LEN_WIDTH-1:0] rcv_left_reg;   // beats of the transfer not yet arrived (tlast)
+reg [LEN_WIDTH-1:0] pending_reg;    // requested, not yet arrived
+reg [CW-1:0] credit_reg;            // FIFO slots neither filled nor reserved
+reg flush_reg;
+reg err_reg;
+
+reg [ADDR_WIDTH-1:0] araddr_reg;
+reg [7:0] arlen_reg;
+reg arvalid_reg;
+
+assign m_axi_arid = {ID_WIDTH{1'b0}};  // one ID: responses in order
+assign m_axi_araddr = araddr_reg;
+assign m_axi_arlen = arlen_reg;
+assign m_axi_arsize = 3'(BSH);
+assign m_axi_arburst = 2'b01;
+assign m_axi_arvalid = arvalid_reg;
+
+assign err = err_reg;
+
+// ---------------------------------------------------------------- burst length
+wire [12:0] to_4k_bytes = 13'h1000 - {1'b0, addr_reg[11:0]};
+wire [12:0] to_4k = to_4k_bytes >> BSH;
+wire [12:0] lim = to_4k < 13'(MAX_BURST_LEN) ? to_4k : 13'(MAX_BURST_LEN);
+wire [MW-1:0] left = MW'(req_left_reg);
+wire [BLW-1:0] len = left < MW'(lim) ? BLW'(left) : BLW'(lim);
+
+wire issue = !flush_reg && req_left_reg != 0 && (!arvalid_reg || m_axi_arready)
+             && credit_reg >= CW'(len);
+
+// ---------------------------------------------------------------- R into the FIFO
+wire fifo_in_ready;
+wire r_take = m_axi_rvalid && fifo_in_ready;
+assign m_axi_rready = fifo_in_ready;
+
+wire [DATA_WIDTH-1:0] fifo_data;
+wire fifo_user, fifo_last, fifo_valid;
+wire fifo_pop = fifo_valid && (flush_reg || m_axis_tready);
+
+axis_fifo #(
+    .DATA_WIDTH(DATA_WIDTH + 1), .DEPTH(FIFO_DEPTH)
+) fifo_inst (
+    .clk(clk), .rst(rst),
+    .s_axis_tdata({m_axi_rresp[1], m_axi_rdata}), .s_axis_tlast(rcv_left_reg == 1),
+    .s_axis_tvalid(m_axi_rvalid), .s_axis_tready(fifo_in_ready),
+    .m_axis_tdata({fifo_user, fifo_data}), .m_axis_tlast(fifo_last), .m_axis_tvalid(fifo_valid),
+    .m_axis_tready(fifo_pop)
+);
+
+assign m_axis_tdata = fifo_data;
+assign m_axis_tuser = fifo_user;
+assign m_axis_tlast = fifo_last;
+assign m_axis_tvalid = fifo_valid && !flush_reg;
+
+assign busy = req_left_reg != 0 || pending_reg != 0 || arvalid_reg || (flush_reg && fifo_valid);
+
+// the R channel's rlast is implied by the beat count; one ID
+// verilator lint_off UNUSED
+wire unused = &{1'b0, m_axi_rlast, m_axi_rresp[0], m_axi_rid};
+// verilator lint_on UNUSED
+
+always @(posedge clk) begin
+    credit_reg <= credit_reg - (issue ? CW'(len) : {CW{1'b0}}) + CW'(fifo_pop);
+    pending_reg <= pending_reg + (issue ? LEN_WIDTH'(len) : {LEN_WIDTH{1'b0}}) - LEN_WIDTH'(r_take);
+
+    if (issue) begin
+        araddr_reg <= addr_reg;
+        arlen_reg <= 8'(len - 1'b1);
+        arvalid_reg <= 1'b1;
+        addr_reg <= addr_reg + (ADDR_WIDTH'(len) << BSH);
+        req_left_reg <= req_left_reg - LEN_WIDTH'(len);
+    end else if (m_axi_arready) begin
+        arvalid_reg <= 1'b0;
+    end
+
+    if (r_take) begin
+        rcv_left_reg <= rcv_left_reg - 1'b1;
+        if (m_axi_rresp[1]) begin
+            err_reg <= 1'b1;
+        end
+    end
+
+    if (cancel) begin
+        flush_reg <= 1'b1;
+        req_left_reg <= {LEN_WIDTH{1'b0}};
+    end else if (flush_reg && !busy) begin
+        flush_reg <= 1'b0;
+    end
+
+    if (start && !busy) begin
+        addr_reg <= addr;
+        req_left_reg <= beats;
+        rcv_left_reg <= beats;
+        err_reg <= 1'b0;
+    end
+
+    if (rst) begin
+        req_left_reg <= {LEN_WIDTH{1'b0}};
+        rcv_left_reg <= {LEN_WIDTH{1'b0}};
+        pending_reg <= {LEN_WIDTH{1'b0}};
+        credit_reg <= CW'(FIFO_DEPTH);
+        arvalid_reg <= 1'b0;
+        flush_reg <= 1'b0;
+        err_reg <= 1'b0;
+    end
+end
+
+endmodule
+
+`resetall

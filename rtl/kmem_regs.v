@@ -1,0 +1,318 @@
+`resetall
+`timescale 1ns / 1ps
+`default_nettype none
+
+/*
+ * Control: the AXI-Lite slave and register file of kmem_top (docs/registers.md,
+ * offsets and fields from rtl/kmem_regs.vh, generated from pymodel/spec.json).
+ *
+ * One read and one write in flight; a write needs AW and W (taken in the same
+ * cycle), wstrb selects bytes. Responses:
+ *   OKAY    done;
+ *   SLVERR  a write to a read-only register, or any write except to STATUS
+ *           while a pass is busy (the register keeps its value and
+ *           STATUS.REFUSED is set): a start while busy is refused, not queued;
+ *   DECERR  an unmapped offset (reads return 0).
+ * Writing CTRL with START = 1 (while idle) pulses `start` for one cycle; the
+ * pass then runs with the registers as they are, since they cannot change until
+ * it ends. The status bits come from the sequencer: `pass_begin` clears DONE
+ * and the error bits, `pass_end` sets DONE and the error bits given with it.
+ * irq = DONE && IRQ_EN (level; cleared by writing 1 to STATUS.DONE).
+ */
+module kmem_regs #
+(
+    parameter K_MAX = 4,
+    parameter LOG2_N_MAX = 20,
+    parameter BEAT_BYTES = 16,
+    parameter ADDR_WIDTH = 40,
+    // widths shown in CONFIG1
+    parameter BW_Z = 8,
+    parameter BW_MU = 8,
+    parameter BW_RSTD = 8,
+    parameter BW_PI = 8,
+    parameter BW_G = 16,
+    parameter BW_R = 8,
+    // must equal REGS_ADDR_WIDTH of kmem_regs.vh
+    parameter AXIL_ADDR_WIDTH = 8
+)
+(
+    input  wire                        clk,
+    input  wire                        rst,
+
+    /*
+     * AXI-Lite slave
+     */
+    input  wire [AXIL_ADDR_WIDTH-1:0]  s_axil_awaddr,
+    input  wire [2:0]                  s_axil_awprot,
+    input  wire                        s_axil_awvalid,
+    output wire                        s_axil_awready,
+    input  wire [31:0]                 s_axil_wdata,
+    input  wire [3:0]                  s_axil_wstrb,
+    input  wire                        s_axil_wvalid,
+    output wire                        s_axil_wready,
+    output wire [1:0]                  s_axil_bresp,
+    output wire                        s_axil_bvalid,
+    input  wire                        s_axil_bready,
+    input  wire [AXIL_ADDR_WIDTH-1:0]  s_axil_araddr,
+    input  wire [2:0]                  s_axil_arprot,
+    input  wire                        s_axil_arvalid,
+    output wire                        s_axil_arready,
+    output wire [31:0]                 s_axil_rdata,
+    output wire [1:0]                  s_axil_rresp,
+    output wire                        s_axil_rvalid,
+    input  wire                        s_axil_rready,
+
+    /*
+     * Configuration out
+     */
+    output wire                        start,
+    output wire                        alg,
+    output wire [31:0]                 n,
+    output wire [15:0]                 k,
+    output wire [5:0]                  g_shift,
+    output wire [63:0]                 pts_addr,
+    output wire [63:0]                 par_addr,
+    output wire [63:0]                 stat_addr,
+    output wire                        irq,
+
+    /*
+     * Status in
+     */
+    input  wire                        busy,
+    input  wire                        pass_begin,
+    input  wire                        pass_end,
+    input  wire                        err_cfg,
+    input  wire                        err_rd,
+    input  wire                        err_wr,
+    input  wire [31:0]                 cycles,
+    input  wire [31:0]                 dropped
+);
+
+`include "kmem_regs.vh"
+
+initial begin
+    if (AXIL_ADDR_WIDTH != REGS_ADDR_WIDTH) begin
+        $error("AXIL_ADDR_WIDTH must be %0d (instance %m)", REGS_ADDR_WIDTH);
+        $finish;
+    end
+end
+
+localparam [1:0] RESP_OKAY = 2'b00, RESP_SLVERR = 2'b10, RESP_DECERR = 2'b11;
+
+reg alg_reg, irq_en_reg;
+reg [31:0] n_reg;
+reg [15:0] k_reg;
+reg [5:0] g_shift_reg;
+reg [31:0] pts_lo_reg, pts_hi_reg, par_lo_reg, par_hi_reg, stat_lo_reg, stat_hi_reg;
+reg done_reg, err_cfg_reg, err_rd_reg, err_wr_reg, refused_reg;
+reg start_reg;
+
+reg bvalid_reg;
+reg [1:0] bresp_reg;
+reg rvalid_reg;
+reg [1:0] rresp_reg;
+reg [31:0] rdata_reg;
+
+assign start = start_reg;
+assign alg = alg_reg;
+assign n = n_reg;
+assign k = k_reg;
+assign g_shift = g_shift_reg;
+assign pts_addr = {pts_hi_reg, pts_lo_reg};
+assign par_addr = {par_hi_reg, par_lo_reg};
+assign stat_addr = {stat_hi_reg, stat_lo_reg};
+assign irq = done_reg && irq_en_reg;
+
+// a start is busy from the cycle it is written
+wire busy_now = busy || start_reg;
+
+// ---------------------------------------------------------------- write channel
+wire wr = s_axil_awvalid && s_axil_wvalid && !bvalid_reg;
+assign s_axil_awready = wr;
+assign s_axil_wready = wr;
+assign s_axil_bvalid = bvalid_reg;
+assign s_axil_bresp = bresp_reg;
+
+wire [31:0] wmask = {{8{s_axil_wstrb[3]}}, {8{s_axil_wstrb[2]}}, {8{s_axil_wstrb[1]}}, {8{s_axil_wstrb[0]}}};
+wire [REGS_ADDR_WIDTH-1:0] waddr = {s_axil_awaddr[REGS_ADDR_WIDTH-1:2], 2'b00};
+
+function [31:0] merge;
+    input [31:0] old, data, mask;
+    merge = (old & ~mask) | (data & mask);
+endfunction
+
+reg [1:0] wresp;
+always @* begin
+    case (waddr)
+        REG_CTRL, REG_N, REG_K, REG_G_SHIFT, REG_PTS_LO, REG_PTS_HI, REG_PAR_LO, REG_PAR_HI,
+        REG_STAT_LO, REG_STAT_HI: wresp = busy_now ? RESP_SLVERR : RESP_OKAY;
+        REG_STATUS: wresp = RESP_OKAY;
+        REG_ID, REG_VERSION, REG_CONFIG0, REG_CONFIG1, REG_CYCLES, REG_DROPPED: wresp = RESP_SLVERR;
+        default: wresp = RESP_DECERR;
+    endcase
+end
+
+wire wr_ok = wr && wresp == RESP_OKAY;
+wire [31:0] wd = s_axil_wdata & wmask;
+
+always @(posedge clk) begin
+    start_reg <= 1'b0;
+
+    if (wr) begin
+        bvalid_reg <= 1'b1;
+        bresp_reg <= wresp;
+    end else if (s_axil_bready) begin
+        bvalid_reg <= 1'b0;
+    end
+
+    if (wr_ok) begin
+        case (waddr)
+            REG_CTRL: begin
+                if (s_axil_wstrb[0]) begin
+                    start_reg <= s_axil_wdata[CTRL_START];
+                    alg_reg <= s_axil_wdata[CTRL_ALG];
+                    irq_en_reg <= s_axil_wdata[CTRL_IRQ_EN];
+                end
+            end
+            REG_N: n_reg <= merge(n_reg, s_axil_wdata, wmask);
+            REG_K: k_reg <= 16'(merge({16'd0, k_reg}, s_axil_wdata, wmask));
+            REG_G_SHIFT: g_shift_reg <= 6'(merge({26'd0, g_shift_reg}, s_axil_wdata, wmask));
+            REG_PTS_LO: pts_lo_reg <= merge(pts_lo_reg, s_axil_wdata, wmask);
+            REG_PTS_HI: pts_hi_reg <= merge(pts_hi_reg, s_axil_wdata, wmask);
+            REG_PAR_LO: par_lo_reg <= merge(par_lo_reg, s_axil_wdata, wmask);
+            REG_PAR_HI: par_hi_reg <= merge(par_hi_reg, s_axil_wdata, wmask);
+            REG_STAT_LO: stat_lo_reg <= merge(stat_lo_reg, s_axil_wdata, wmask);
+            REG_STAT_HI: stat_hi_reg <= merge(stat_hi_reg, s_axil_wdata, wmask);
+            default: ;
+        endcase
+    end
+
+    // STATUS: write 1 to clear DONE and REFUSED
+    if (wr_ok && waddr == REG_STATUS) begin
+        if (wd[STATUS_DONE]) done_reg <= 1'b0;
+        if (wd[STATUS_REFUSED]) refused_reg <= 1'b0;
+    end
+    if (wr && wresp == RESP_SLVERR && busy_now && waddr != REG_STATUS) begin
+        refused_reg <= 1'b1;
+    end
+
+    if (pass_begin) begin
+        done_reg <= 1'b0;
+        err_cfg_reg <= 1'b0;
+        err_rd_reg <= 1'b0;
+        err_wr_reg <= 1'b0;
+    end
+    if (pass_end) begin
+        done_reg <= 1'b1;
+        err_cfg_reg <= err_cfg;
+        err_rd_reg <= err_rd;
+        err_wr_reg <= err_wr;
+    end
+
+    if (rst) begin
+        start_reg <= 1'b0;
+        bvalid_reg <= 1'b0;
+        bresp_reg <= RESP_OKAY;
+        alg_reg <= 1'b0;
+        irq_en_reg <= 1'b0;
+        n_reg <= 32'd0;
+        k_reg <= 16'd0;
+        g_shift_reg <= 6'd0;
+        pts_lo_reg <= 32'd0;
+        pts_hi_reg <= 32'd0;
+        par_lo_reg <= 32'd0;
+        par_hi_reg <= 32'd0;
+        stat_lo_reg <= 32'd0;
+        stat_hi_reg <= 32'd0;
+        done_reg <= 1'b0;
+        err_cfg_reg <= 1'b0;
+        err_rd_reg <= 1'b0;
+        err_wr_reg <= 1'b0;
+        refused_reg <= 1'b0;
+    end
+end
+
+// ---------------------------------------------------------------- read channel
+wire rd = s_axil_arvalid && !rvalid_reg;
+assign s_axil_arready = rd;
+assign s_axil_rvalid = rvalid_reg;
+assign s_axil_rresp = rresp_reg;
+assign s_axil_rdata = rdata_reg;
+
+wire [REGS_ADDR_WIDTH-1:0] raddr = {s_axil_araddr[REGS_ADDR_WIDTH-1:2], 2'b00};
+
+reg [31:0] rword;
+reg [1:0] rresp;
+always @* begin
+    rword = 32'd0;
+    rresp = RESP_OKAY;
+    case (raddr)
+        REG_ID: rword = REGS_ID_VALUE;
+        REG_VERSION: begin
+            rword[VERSION_SPEC +: VERSION_SPEC_W] = REGS_SPEC_VERSION;
+            rword[VERSION_REV +: VERSION_REV_W] = REGS_IP_REVISION;
+        end
+        REG_CONFIG0: begin
+            rword[CONFIG0_K_MAX +: CONFIG0_K_MAX_W] = CONFIG0_K_MAX_W'(K_MAX);
+            rword[CONFIG0_LOG2_N_MAX +: CONFIG0_LOG2_N_MAX_W] = CONFIG0_LOG2_N_MAX_W'(LOG2_N_MAX);
+            rword[CONFIG0_BEAT_BYTES +: CONFIG0_BEAT_BYTES_W] = CONFIG0_BEAT_BYTES_W'(BEAT_BYTES);
+            rword[CONFIG0_ADDR_WIDTH +: CONFIG0_ADDR_WIDTH_W] = CONFIG0_ADDR_WIDTH_W'(ADDR_WIDTH);
+        end
+        REG_CONFIG1: begin
+            rword[CONFIG1_BW_Z +: CONFIG1_BW_Z_W] = CONFIG1_BW_Z_W'(BW_Z);
+            rword[CONFIG1_BW_MU +: CONFIG1_BW_MU_W] = CONFIG1_BW_MU_W'(BW_MU);
+            rword[CONFIG1_BW_RSTD +: CONFIG1_BW_RSTD_W] = CONFIG1_BW_RSTD_W'(BW_RSTD);
+            rword[CONFIG1_BW_PI +: CONFIG1_BW_PI_W] = CONFIG1_BW_PI_W'(BW_PI);
+            rword[CONFIG1_BW_G +: CONFIG1_BW_G_W] = CONFIG1_BW_G_W'(BW_G);
+            rword[CONFIG1_BW_R +: CONFIG1_BW_R_W] = CONFIG1_BW_R_W'(BW_R);
+        end
+        REG_CTRL: begin
+            rword[CTRL_ALG] = alg_reg;
+            rword[CTRL_IRQ_EN] = irq_en_reg;
+        end
+        REG_STATUS: begin
+            rword[STATUS_BUSY] = busy_now;
+            rword[STATUS_DONE] = done_reg;
+            rword[STATUS_ERR_CFG] = err_cfg_reg;
+            rword[STATUS_ERR_RD] = err_rd_reg;
+            rword[STATUS_ERR_WR] = err_wr_reg;
+            rword[STATUS_REFUSED] = refused_reg;
+        end
+        REG_N: rword = n_reg;
+        REG_K: rword = {16'd0, k_reg};
+        REG_G_SHIFT: rword = {26'd0, g_shift_reg};
+        REG_PTS_LO: rword = pts_lo_reg;
+        REG_PTS_HI: rword = pts_hi_reg;
+        REG_PAR_LO: rword = par_lo_reg;
+        REG_PAR_HI: rword = par_hi_reg;
+        REG_STAT_LO: rword = stat_lo_reg;
+        REG_STAT_HI: rword = stat_hi_reg;
+        REG_CYCLES: rword = cycles;
+        REG_DROPPED: rword = dropped;
+        default: rresp = RESP_DECERR;
+    endcase
+end
+
+always @(posedge clk) begin
+    if (rd) begin
+        rvalid_reg <= 1'b1;
+        rdata_reg <= rword;
+        rresp_reg <= rresp;
+    end else if (s_axil_rready) begin
+        rvalid_reg <= 1'b0;
+    end
+
+    if (rst) begin
+        rvalid_reg <= 1'b0;
+        rresp_reg <= RESP_OKAY;
+        rdata_reg <= 32'd0;
+    end
+end
+
+// verilator lint_off UNUSED
+wire unused = &{1'b0, s_axil_awprot, s_axil_arprot, s_axil_awaddr[1:0], s_axil_araddr[1:0]};
+// verilator lint_on UNUSED
+
+endmodule
+
+`resetall

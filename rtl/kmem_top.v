@@ -1,0 +1,391 @@
+`resetall
+`timescale 1ns / 1ps
+`default_nettype none
+
+/*
+ * The KmEM IP (paper Fig. 2): control registers, parameter load, GetData,
+ * the KmEM core and the statistics writer behind one AXI4 master port and one
+ * AXI-Lite slave port (docs/registers.md, docs/numerics.md section 9).
+ *
+ * A pass, started by CTRL.START:
+ *   1. configuration check: 1 <= K <= K_MAX, 1 <= N <= 2^LOG2_N_MAX, every base
+ *      address 64-byte aligned, below 2^ADDR_WIDTH with its whole buffer.
+ *      A bad one ends the pass at once with STATUS.ERR_CFG: no memory access;
+ *   2. parameter load: the K records of the parameter block are read and
+ *      written into the core;
+ *   3. points: GetData (axi_rd_dma + point_unpack) streams the N points
+ *      through the core at one point per clock; when the core presents its
+ *      statistics block, the writer stores it at the statistics address;
+ *   4. DONE (and irq if enabled) once the last write response has arrived.
+ * An AXI read error (SLVERR/DECERR) in 2 or 3 stops the reads, drops what is
+ *   still due, resets the datapath and ends the pass with ERR_RD: nothing is
+ *   written. A write error ends the pass with ERR_WR after the rest of the
+ *   block (and only the block) has been written.
+ * CYCLES counts the cycles with STATUS.BUSY high, from the cycle after the
+ *   START write to the cycle DONE is set.
+ * Reset mid-pass returns everything to idle; the AXI slave must be reset with
+ *   it (AXI rule), and the next START works.
+ * Cycle bound (no stalls; docs/registers.md): a pass takes
+ *   N + 8 * K + ceil(K * RB / BYTES) + L cycles at most, L fixed per build.
+ */
+module kmem_top #
+(
+    parameter K_MAX = 4,
+    parameter BW_Z = 8,
+    parameter BW_MU = 8,
+    parameter BW_RSTD = 8,
+    parameter BW_PI = 8,
+    parameter BW_G = 16,
+    parameter BW_DIST = 20,
+    parameter BW_R = 8,
+    parameter BW_S = 24,
+    parameter SH_MU = 0,
+    parameter SH_U = -4,
+    parameter SH_LUT = 5,
+    parameter SH_A = 0,
+    parameter SH_TAU = 0,
+    parameter ACC_ETA = 28,
+    parameter ACC_RHO = 36,
+    parameter ACC_TAU = 42,
+    parameter LOG2_N_MAX = 20,
+    // AXI4 master
+    parameter DATA_WIDTH = 128,
+    parameter ADDR_WIDTH = 40,
+    parameter ID_WIDTH = 1,
+    parameter MAX_BURST_LEN = 64,
+    parameter RD_FIFO_DEPTH = 256,
+    // AXI-Lite slave (= REGS_ADDR_WIDTH)
+    parameter AXIL_ADDR_WIDTH = 8
+)
+(
+    input  wire                        clk,
+    input  wire                        rst,
+    output wire                        irq,
+
+    /*
+     * AXI-Lite slave: registers
+     */
+    input  wire [AXIL_ADDR_WIDTH-1:0]  s_axil_awaddr,
+    input  wire [2:0]                  s_axil_awprot,
+    input  wire                        s_axil_awvalid,
+    output wire                        s_axil_awready,
+    input  wire [31:0]                 s_axil_wdata,
+    input  wire [3:0]                  s_axil_wstrb,
+    input  wire                        s_axil_wvalid,
+    output wire                        s_axil_wready,
+    output wire [1:0]                  s_axil_bresp,
+    output wire                        s_axil_bvalid,
+    input  wire                        s_axil_bready,
+    input  wire [AXIL_ADDR_WIDTH-1:0]  s_axil_araddr,
+    input  wire [2:0]                  s_axil_arprot,
+    input  wire                        s_axil_arvalid,
+    output wire                        s_axil_arready,
+    output wire [31:0]                 s_axil_rdata,
+    output wire [1:0]                  s_axil_rresp,
+    output wire                        s_axil_rvalid,
+    input  wire                        s_axil_rready,
+
+    /*
+     * AXI4 master: DDR
+     */
+    output wire [ID_WIDTH-1:0]         m_axi_awid,
+    output wire [ADDR_WIDTH-1:0]       m_axi_awaddr,
+    output wire [7:0]                  m_axi_awlen,
+    output wire [2:0]                  m_axi_awsize,
+    output wire [1:0]                  m_axi_awburst,
+    output wire                        m_axi_awlock,
+    output wire [3:0]                  m_axi_awcache,
+    output wire [2:0]                  m_axi_awprot,
+    output wire                        m_axi_awvalid,
+    input  wire                        m_axi_awready,
+    output wire [DATA_WIDTH-1:0]       m_axi_wdata,
+    output wire [DATA_WIDTH/8-1:0]     m_axi_wstrb,
+    output wire                        m_axi_wlast,
+    output wire                        m_axi_wvalid,
+    input  wire                        m_axi_wready,
+    input  wire [ID_WIDTH-1:0]         m_axi_bid,
+    input  wire [1:0]                  m_axi_bresp,
+    input  wire                        m_axi_bvalid,
+    output wire                        m_axi_bready,
+    output wire [ID_WIDTH-1:0]         m_axi_arid,
+    output wire [ADDR_WIDTH-1:0]       m_axi_araddr,
+    output wire [7:0]                  m_axi_arlen,
+    output wire [2:0]                  m_axi_arsize,
+    output wire [1:0]                  m_axi_arburst,
+    output wire                        m_axi_arlock,
+    output wire [3:0]                  m_axi_arcache,
+    output wire [2:0]                  m_axi_arprot,
+    output wire                        m_axi_arvalid,
+    input  wire                        m_axi_arready,
+    input  wire [ID_WIDTH-1:0]         m_axi_rid,
+    input  wire [DATA_WIDTH-1:0]       m_axi_rdata,
+    input  wire [1:0]                  m_axi_rresp,
+    input  wire                        m_axi_rlast,
+    input  wire                        m_axi_rvalid,
+    output wire                        m_axi_rready
+);
+
+localparam KW = $clog2(K_MAX + 1);
+localparam KIW = K_MAX > 1 ? $clog2(K_MAX) : 1;
+localparam NW = LOG2_N_MAX + 1;
+localparam BYTES = DATA_WIDTH / 8;
+localparam BSH = $clog2(BYTES);
+localparam EBZ = BW_Z <= 8 ? 1 : 2;
+localparam EBP = (BW_MU <= 8 && BW_RSTD <= 8 && BW_PI <= 8) ? 1 : 2;
+localparam PB = 4 * EBZ;  // bytes per point record
+localparam RB = 8 * EBP;  // bytes per parameter record
+localparam LEN_WIDTH = LOG2_N_MAX + 3;
+localparam SLW = $clog2((K_MAX + 1) * 64 / BYTES + 1);
+
+initial begin
+    if (DATA_WIDTH < 64 * EBP || DATA_WIDTH > 512 || (1 << BSH) != BYTES || ADDR_WIDTH > 63
+            || ADDR_WIDTH < 12) begin
+        $error("bad parameters (instance %m)");
+        $finish;
+    end
+end
+
+// ---------------------------------------------------------------- registers
+wire start, alg, reg_irq;
+wire [31:0] n_cfg;
+wire [15:0] k_cfg;
+wire [5:0] g_shift;
+wire [63:0] pts_addr, par_addr, stat_addr;
+reg busy_reg, pass_begin_reg, pass_end_reg, err_cfg_reg, err_rd_reg, err_wr_reg;
+reg [31:0] cycles_reg, dropped_reg;
+
+kmem_regs #(
+    .K_MAX(K_MAX), .LOG2_N_MAX(LOG2_N_MAX), .BEAT_BYTES(BYTES), .ADDR_WIDTH(ADDR_WIDTH),
+    .BW_Z(BW_Z), .BW_MU(BW_MU), .BW_RSTD(BW_RSTD), .BW_PI(BW_PI), .BW_G(BW_G), .BW_R(BW_R),
+    .AXIL_ADDR_WIDTH(AXIL_ADDR_WIDTH)
+) regs_inst (
+    .clk(clk), .rst(rst),
+    .s_axil_awaddr(s_axil_awaddr), .s_axil_awprot(s_axil_awprot), .s_axil_awvalid(s_axil_awvalid),
+    .s_axil_awready(s_axil_awready), .s_axil_wdata(s_axil_wdata), .s_axil_wstrb(s_axil_wstrb),
+    .s_axil_wvalid(s_axil_wvalid), .s_axil_wready(s_axil_wready), .s_axil_bresp(s_axil_bresp),
+    .s_axil_bvalid(s_axil_bvalid), .s_axil_bready(s_axil_bready), .s_axil_araddr(s_axil_araddr),
+    .s_axil_arprot(s_axil_arprot), .s_axil_arvalid(s_axil_arvalid), .s_axil_arready(s_axil_arready),
+    .s_axil_rdata(s_axil_rdata), .s_axil_rresp(s_axil_rresp), .s_axil_rvalid(s_axil_rvalid),
+    .s_axil_rready(s_axil_rready),
+    .start(start), .alg(alg), .n(n_cfg), .k(k_cfg), .g_shift(g_shift),
+    .pts_addr(pts_addr), .par_addr(par_addr), .stat_addr(stat_addr), .irq(reg_irq),
+    .busy(busy_reg), .pass_begin(pass_begin_reg), .pass_end(pass_end_reg),
+    .err_cfg(err_cfg_reg), .err_rd(err_rd_reg), .err_wr(err_wr_reg),
+    .cycles(cycles_reg), .dropped(dropped_reg)
+);
+
+assign irq = reg_irq;
+
+// ---------------------------------------------------------------- configuration check
+localparam [64:0] SPACE = 65'd1 << ADDR_WIDTH;
+
+wire k_ok = k_cfg != 16'd0 && k_cfg <= 16'(K_MAX);
+wire n_ok = n_cfg != 32'd0 && n_cfg <= (32'd1 << LOG2_N_MAX);
+wire [63:0] pts_bytes = 64'(n_cfg) * PB;
+wire [63:0] par_bytes = 64'(k_cfg) * RB;
+wire [63:0] stat_bytes = (64'(k_cfg) + 64'd1) * 64;
+
+function buf_ok;
+    input [63:0] a, size;
+    reg [64:0] e;
+    begin
+        e = {1'b0, a} + {1'b0, size};
+        buf_ok = a[5:0] == 6'd0 && e <= SPACE;
+    end
+endfunction
+
+wire cfg_ok = k_ok && n_ok && buf_ok(pts_addr, pts_bytes) && buf_ok(par_addr, par_bytes)
+              && buf_ok(stat_addr, stat_bytes);
+
+wire [KW-1:0] k_active = KW'(k_cfg);
+wire [LEN_WIDTH-1:0] par_beats = LEN_WIDTH'((32'(k_cfg) * RB + BYTES - 1) >> BSH);
+wire [LEN_WIDTH-1:0] pts_beats = LEN_WIDTH'((n_cfg * PB + BYTES - 1) >> BSH);
+wire [SLW-1:0] stat_beats = SLW'(((32'(k_cfg) + 1) * 64) >> BSH);
+
+// ---------------------------------------------------------------- sequencer
+localparam [2:0] S_IDLE = 3'd0, S_PARAM = 3'd1, S_POINTS = 3'd2, S_ABORT = 3'd3, S_END = 3'd4;
+reg [2:0] state_reg;
+reg wr_started_reg;
+reg [KW+3:0] word_cnt_reg;
+
+wire dma_busy, dma_err, pl_busy, up_busy, wr_busy, wr_err;
+wire core_valid, core_ready, core_last;
+wire [63:0] core_data;
+
+wire go = state_reg == S_IDLE && start;
+wire param_done = state_reg == S_PARAM && !dma_err && !dma_busy && !pl_busy;
+wire dma_start = (go && cfg_ok) || param_done;
+wire [ADDR_WIDTH-1:0] dma_addr = state_reg == S_PARAM ? pts_addr[ADDR_WIDTH-1:0] : par_addr[ADDR_WIDTH-1:0];
+wire [LEN_WIDTH-1:0] dma_beats = state_reg == S_PARAM ? pts_beats : par_beats;
+wire dma_cancel = (state_reg == S_PARAM || state_reg == S_POINTS) && dma_err && !wr_started_reg;
+wire wr_start = state_reg == S_POINTS && !wr_started_reg && !dma_err && core_valid;
+wire dp_rst = rst || state_reg == S_ABORT;
+
+always @(posedge clk) begin
+    pass_begin_reg <= 1'b0;
+    pass_end_reg <= 1'b0;
+    if (busy_reg) begin
+        cycles_reg <= cycles_reg + 1'b1;
+    end
+
+    if (core_valid && core_ready) begin
+        word_cnt_reg <= word_cnt_reg + 1'b1;
+        if (word_cnt_reg == {1'b0, k_active, 3'b000}) begin
+            dropped_reg <= core_data[31:0];
+        end
+    end
+
+    case (state_reg)
+        S_IDLE: begin
+            if (start) begin
+                busy_reg <= 1'b1;
+                pass_begin_reg <= 1'b1;
+                cycles_reg <= 32'd0;
+                err_cfg_reg <= !cfg_ok;
+                err_rd_reg <= 1'b0;
+                err_wr_reg <= 1'b0;
+                wr_started_reg <= 1'b0;
+                word_cnt_reg <= {(KW+4){1'b0}};
+                state_reg <= cfg_ok ? S_PARAM : S_END;
+            end
+        end
+        S_PARAM: begin
+            if (dma_cancel) begin
+                state_reg <= S_ABORT;
+            end else if (param_done) begin
+                state_reg <= S_POINTS;
+            end
+        end
+        S_POINTS: begin
+            if (dma_cancel) begin
+                state_reg <= S_ABORT;
+            end else if (wr_start) begin
+                wr_started_reg <= 1'b1;
+            end else if (wr_started_reg && !wr_busy) begin
+                err_wr_reg <= wr_err;
+                state_reg <= S_END;
+            end
+        end
+        S_ABORT: begin
+            err_rd_reg <= 1'b1;
+            if (!dma_busy) begin
+                state_reg <= S_END;
+            end
+        end
+        default: begin  // S_END
+            busy_reg <= 1'b0;
+            pass_end_reg <= 1'b1;
+            state_reg <= S_IDLE;
+        end
+    endcase
+
+    if (rst) begin
+        state_reg <= S_IDLE;
+        busy_reg <= 1'b0;
+        pass_begin_reg <= 1'b0;
+        pass_end_reg <= 1'b0;
+        err_cfg_reg <= 1'b0;
+        err_rd_reg <= 1'b0;
+        err_wr_reg <= 1'b0;
+        wr_started_reg <= 1'b0;
+        cycles_reg <= 32'd0;
+        dropped_reg <= 32'd0;
+        word_cnt_reg <= {(KW+4){1'b0}};
+    end
+end
+
+// ---------------------------------------------------------------- GetData: AXI4 reads
+wire [DATA_WIDTH-1:0] beat_data;
+wire beat_user_unused, beat_last_unused, beat_valid, beat_ready;
+wire pl_ready, up_ready;
+assign beat_ready = state_reg == S_PARAM ? pl_ready : up_ready;
+
+axi_rd_dma #(
+    .DATA_WIDTH(DATA_WIDTH), .ADDR_WIDTH(ADDR_WIDTH), .ID_WIDTH(ID_WIDTH), .LEN_WIDTH(LEN_WIDTH),
+    .MAX_BURST_LEN(MAX_BURST_LEN),
+    .FIFO_DEPTH(RD_FIFO_DEPTH)
+) rd_inst (
+    .clk(clk), .rst(rst),
+    .start(dma_start), .addr(dma_addr), .beats(dma_beats), .cancel(dma_cancel), .busy(dma_busy), .err(dma_err),
+    .m_axis_tdata(beat_data), .m_axis_tuser(beat_user_unused), .m_axis_tlast(beat_last_unused),
+    .m_axis_tvalid(beat_valid), .m_axis_tready(beat_ready),
+    .m_axi_arid(m_axi_arid), .m_axi_araddr(m_axi_araddr), .m_axi_arlen(m_axi_arlen), .m_axi_arsize(m_axi_arsize),
+    .m_axi_arburst(m_axi_arburst), .m_axi_arvalid(m_axi_arvalid), .m_axi_arready(m_axi_arready),
+    .m_axi_rid(m_axi_rid), .m_axi_rdata(m_axi_rdata), .m_axi_rresp(m_axi_rresp), .m_axi_rlast(m_axi_rlast),
+    .m_axi_rvalid(m_axi_rvalid), .m_axi_rready(m_axi_rready)
+);
+
+assign m_axi_arlock = 1'b0;
+assign m_axi_arcache = 4'b0011;
+assign m_axi_arprot = 3'b000;
+
+// ---------------------------------------------------------------- parameter load
+wire param_wr_en;
+wire [KIW-1:0] param_wr_k;
+wire [3*BW_MU-1:0] param_wr_mu;
+wire [3*BW_RSTD-1:0] param_wr_rstd;
+wire [BW_PI-1:0] param_wr_w;
+
+param_load #(
+    .DATA_WIDTH(DATA_WIDTH), .K_MAX(K_MAX), .BW_MU(BW_MU), .BW_RSTD(BW_RSTD), .BW_PI(BW_PI), .EB(EBP)
+) param_load_inst (
+    .clk(clk), .rst(dp_rst),
+    .start(go && cfg_ok), .k(k_active), .busy(pl_busy),
+    .s_axis_tdata(beat_data), .s_axis_tvalid(beat_valid && state_reg == S_PARAM), .s_axis_tready(pl_ready),
+    .param_wr_en(param_wr_en), .param_wr_k(param_wr_k), .param_wr_mu(param_wr_mu),
+    .param_wr_rstd(param_wr_rstd), .param_wr_w(param_wr_w)
+);
+
+// ---------------------------------------------------------------- GetData: points
+wire [3*BW_Z-1:0] pt_data;
+wire pt_last, pt_valid, pt_ready;
+
+point_unpack #(
+    .DATA_WIDTH(DATA_WIDTH), .BW_Z(BW_Z), .EB(EBZ), .N_WIDTH(NW)
+) point_unpack_inst (
+    .clk(clk), .rst(dp_rst),
+    .start(param_done), .n(NW'(n_cfg)), .busy(up_busy),
+    .s_axis_tdata(beat_data), .s_axis_tvalid(beat_valid && state_reg == S_POINTS), .s_axis_tready(up_ready),
+    .m_axis_tdata(pt_data), .m_axis_tlast(pt_last), .m_axis_tvalid(pt_valid), .m_axis_tready(pt_ready)
+);
+
+// ---------------------------------------------------------------- core
+kmem_core #(
+    .K_MAX(K_MAX), .BW_Z(BW_Z), .BW_MU(BW_MU), .BW_RSTD(BW_RSTD), .BW_PI(BW_PI), .BW_G(BW_G),
+    .BW_DIST(BW_DIST), .BW_R(BW_R), .BW_S(BW_S), .SH_MU(SH_MU), .SH_U(SH_U), .SH_LUT(SH_LUT), .SH_A(SH_A),
+    .SH_TAU(SH_TAU), .ACC_ETA(ACC_ETA), .ACC_RHO(ACC_RHO), .ACC_TAU(ACC_TAU), .CNT_WIDTH(NW)
+) core_inst (
+    .clk(clk), .rst(dp_rst), .alg(alg), .k_active(k_active), .g_shift(g_shift),
+    .param_wr_en(param_wr_en), .param_wr_k(param_wr_k), .param_wr_mu(param_wr_mu),
+    .param_wr_rstd(param_wr_rstd), .param_wr_w(param_wr_w),
+    .s_axis_tdata(pt_data), .s_axis_tlast(pt_last), .s_axis_tvalid(pt_valid), .s_axis_tready(pt_ready),
+    .m_axis_tdata(core_data), .m_axis_tlast(core_last), .m_axis_tvalid(core_valid), .m_axis_tready(core_ready)
+);
+
+// ---------------------------------------------------------------- statistics writer
+stat_writer #(
+    .DATA_WIDTH(DATA_WIDTH), .ADDR_WIDTH(ADDR_WIDTH), .ID_WIDTH(ID_WIDTH), .LEN_WIDTH(SLW),
+    .MAX_BURST_LEN(MAX_BURST_LEN)
+) stat_writer_inst (
+    .clk(clk), .rst(dp_rst),
+    .start(wr_start), .addr(stat_addr[ADDR_WIDTH-1:0]), .beats(stat_beats), .busy(wr_busy), .err(wr_err),
+    .s_axis_tdata(core_data), .s_axis_tlast(core_last), .s_axis_tvalid(core_valid), .s_axis_tready(core_ready),
+    .m_axi_awid(m_axi_awid), .m_axi_awaddr(m_axi_awaddr), .m_axi_awlen(m_axi_awlen), .m_axi_awsize(m_axi_awsize),
+    .m_axi_awburst(m_axi_awburst), .m_axi_awvalid(m_axi_awvalid), .m_axi_awready(m_axi_awready),
+    .m_axi_wdata(m_axi_wdata), .m_axi_wstrb(m_axi_wstrb), .m_axi_wlast(m_axi_wlast),
+    .m_axi_wvalid(m_axi_wvalid), .m_axi_wready(m_axi_wready),
+    .m_axi_bid(m_axi_bid), .m_axi_bresp(m_axi_bresp), .m_axi_bvalid(m_axi_bvalid), .m_axi_bready(m_axi_bready)
+);
+
+assign m_axi_awlock = 1'b0;
+assign m_axi_awcache = 4'b0011;
+assign m_axi_awprot = 3'b000;
+
+// verilator lint_off UNUSED
+wire unused = &{1'b0, beat_user_unused, beat_last_unused, up_busy, n_cfg, k_cfg,
+                pts_addr, par_addr, stat_addr};
+// verilator lint_on UNUSED
+
+endmodule
+
+`resetall

@@ -1,0 +1,231 @@
+`resetall
+`timescale 1ns / 1ps
+`default_nettype none
+
+/*
+ * Statistics writer: AXI4 write master storing a stream of 64-bit words (the
+ * statistics block of docs/numerics.md section 9, trailer included) at `addr`.
+ *
+ * The words are packed little-endian into DATA_WIDTH-bit beats (word i of a
+ * beat in bits 64*i +: 64); `beats` beats are written in INCR bursts split at
+ * 4 KiB and at MAX_BURST_LEN, full strobes. The address channel runs ahead of
+ * the data (several bursts outstanding); AW and W step through the same burst
+ * sequence. The block must fill whole beats (true for (K+1)*64 bytes and beats
+ * up to 64 bytes), and the address must be aligned to the beat.
+ * `err` (sticky, cleared by start) is set by a SLVERR/DECERR write response;
+ * the rest of the block is still written, so the pass ends normally and no write
+ * leaves the block. busy is high from start until the last response.
+ * start is honoured only while !busy. Input tlast is not needed (the count is).
+ */
+module stat_writer #
+(
+    parameter DATA_WIDTH = 128,
+    parameter ADDR_WIDTH = 40,
+    parameter ID_WIDTH = 1,
+    parameter LEN_WIDTH = 12,
+    parameter MAX_BURST_LEN = 64
+)
+(
+    input  wire                   clk,
+    input  wire                   rst,
+
+    /*
+     * Command
+     */
+    input  wire                   start,
+    input  wire [ADDR_WIDTH-1:0]  addr,
+    input  wire [LEN_WIDTH-1:0]   beats,
+    output wire                   busy,
+    output wire                   err,
+
+    /*
+     * Words in
+     */
+    input  wire [63:0]            s_axis_tdata,
+    input  wire                   s_axis_tlast,
+    input  wire                   s_axis_tvalid,
+    output wire                   s_axis_tready,
+
+    /*
+     * AXI4 write master
+     */
+    output wire [ID_WIDTH-1:0]    m_axi_awid,
+    output wire [ADDR_WIDTH-1:0]  m_axi_awaddr,
+    output wire [7:0]             m_axi_awlen,
+    output wire [2:0]             m_axi_awsize,
+    output wire [1:0]             m_axi_awburst,
+    output wire                   m_axi_awvalid,
+    input  wire                   m_axi_awready,
+    output wire [DATA_WIDTH-1:0]  m_axi_wdata,
+    output wire [DATA_WIDTH/8-1:0] m_axi_wstrb,
+    output wire                   m_axi_wlast,
+    output wire                   m_axi_wvalid,
+    input  wire                   m_axi_wready,
+    input  wire [ID_WIDTH-1:0]    m_axi_bid,
+    input  wire [1:0]             m_axi_bresp,
+    input  wire                   m_axi_bvalid,
+    output wire                   m_axi_bready
+);
+
+localparam BYTES = DATA_WIDTH / 8;
+localparam BSH = $clog2(BYTES);
+localparam WPB = DATA_WIDTH / 64;
+localparam LW = WPB > 1 ? $clog2(WPB) : 1;
+localparam BLW = $clog2(MAX_BURST_LEN) + 1;
+localparam MW = LEN_WIDTH > 13 ? LEN_WIDTH : 13;
+
+initial begin
+    if (WPB * 64 != DATA_WIDTH || (1 << BSH) != BYTES || (WPB > 1 && (1 << LW) != WPB)
+            || MAX_BURST_LEN < 1 || MAX_BURST_LEN > 256) begin
+        $error("bad parameters (instance %m)");
+        $finish;
+    end
+end
+
+// beats of the next burst from address a with `left` beats to go (4 KiB and MAX_BURST_LEN)
+function [BLW-1:0] burst_len;
+    input [11:0] a;
+    input [LEN_WIDTH-1:0] left;
+    reg [12:0] to_4k, lim;
+    begin
+        to_4k = (13'h1000 - {1'b0, a}) >> BSH;
+        lim = to_4k < 13'(MAX_BURST_LEN) ? to_4k : 13'(MAX_BURST_LEN);
+        burst_len = MW'(left) < MW'(lim) ? BLW'(left) : BLW'(lim);
+    end
+endfunction
+
+// ---------------------------------------------------------------- AW
+reg [ADDR_WIDTH-1:0] aw_addr_reg;
+reg [LEN_WIDTH-1:0] aw_left_reg;
+reg [ADDR_WIDTH-1:0] awaddr_reg;
+reg [7:0] awlen_reg;
+reg awvalid_reg;
+wire [BLW-1:0] aw_len = burst_len(aw_addr_reg[11:0], aw_left_reg);
+wire aw_issue = aw_left_reg != 0 && (!awvalid_reg || m_axi_awready);
+
+assign m_axi_awid = {ID_WIDTH{1'b0}};
+assign m_axi_awaddr = awaddr_reg;
+assign m_axi_awlen = awlen_reg;
+assign m_axi_awsize = 3'(BSH);
+assign m_axi_awburst = 2'b01;
+assign m_axi_awvalid = awvalid_reg;
+
+// ---------------------------------------------------------------- W: pack words into beats
+reg [ADDR_WIDTH-1:0] w_addr_reg;
+reg [LEN_WIDTH-1:0] w_left_reg;     // beats not yet started in a burst
+reg [BLW-1:0] w_burst_reg;          // beats left in the current burst
+reg [LW-1:0] lane_reg;
+reg [DATA_WIDTH-1:0] wdata_reg;
+reg wlast_reg, wvalid_reg;
+wire [BLW-1:0] w_len = burst_len(w_addr_reg[11:0], w_left_reg);
+
+wire beat_done = WPB == 1 || lane_reg == LW'(WPB - 1);
+wire w_free = !wvalid_reg || m_axi_wready;
+wire active = w_left_reg != 0 || w_burst_reg != 0;
+assign s_axis_tready = active && (!beat_done || w_free);
+wire take = s_axis_tvalid && s_axis_tready;
+wire emit = take && beat_done;
+
+assign m_axi_wdata = wdata_reg;
+assign m_axi_wstrb = {BYTES{1'b1}};
+assign m_axi_wlast = wlast_reg;
+assign m_axi_wvalid = wvalid_reg;
+
+// ---------------------------------------------------------------- B
+reg [LEN_WIDTH-1:0] b_pending_reg;  // bursts issued, response not yet received
+reg err_reg;
+assign m_axi_bready = 1'b1;
+assign err = err_reg;
+assign busy = aw_left_reg != 0 || awvalid_reg || active || wvalid_reg || b_pending_reg != 0;
+
+// verilator lint_off UNUSED
+wire unused = &{1'b0, s_axis_tlast, m_axi_bresp[0], m_axi_bid};
+// verilator lint_on UNUSED
+
+// words 0 .. WPB-2 of the beat being assembled wait in asm_reg (shifted down, so the first
+// word of a beat ends in the low lane)
+wire [DATA_WIDTH-1:0] beat_data;
+generate
+    if (WPB == 1) begin : gen_one
+        assign beat_data = s_axis_tdata;
+    end else if (WPB == 2) begin : gen_two
+        reg [63:0] asm_reg;
+        assign beat_data = {s_axis_tdata, asm_reg};
+        always @(posedge clk) begin
+            if (take) begin
+                asm_reg <= s_axis_tdata;
+            end
+        end
+    end else begin : gen_pack
+        reg [DATA_WIDTH-65:0] asm_reg;
+        assign beat_data = {s_axis_tdata, asm_reg};
+        always @(posedge clk) begin
+            if (take) begin
+                asm_reg <= {s_axis_tdata, asm_reg[DATA_WIDTH-65:64]};
+            end
+        end
+    end
+endgenerate
+
+always @(posedge clk) begin
+    b_pending_reg <= b_pending_reg + LEN_WIDTH'(aw_issue) - LEN_WIDTH'(m_axi_bvalid);
+    if (m_axi_bvalid && m_axi_bresp[1]) begin
+        err_reg <= 1'b1;
+    end
+
+    if (aw_issue) begin
+        awaddr_reg <= aw_addr_reg;
+        awlen_reg <= 8'(aw_len - 1'b1);
+        awvalid_reg <= 1'b1;
+        aw_addr_reg <= aw_addr_reg + (ADDR_WIDTH'(aw_len) << BSH);
+        aw_left_reg <= aw_left_reg - LEN_WIDTH'(aw_len);
+    end else if (m_axi_awready) begin
+        awvalid_reg <= 1'b0;
+    end
+
+    if (take) begin
+        lane_reg <= lane_reg + 1'b1;
+    end
+
+    if (emit) begin
+        wdata_reg <= beat_data;
+        wvalid_reg <= 1'b1;
+        if (w_burst_reg == 0) begin
+            wlast_reg <= w_len == 1;
+            w_burst_reg <= w_len - 1'b1;
+            w_addr_reg <= w_addr_reg + (ADDR_WIDTH'(w_len) << BSH);
+            w_left_reg <= w_left_reg - LEN_WIDTH'(w_len);
+        end else begin
+            wlast_reg <= w_burst_reg == 1;
+            w_burst_reg <= w_burst_reg - 1'b1;
+        end
+    end else if (m_axi_wready) begin
+        wvalid_reg <= 1'b0;
+    end
+
+    if (start && !busy) begin
+        aw_addr_reg <= addr;
+        aw_left_reg <= beats;
+        w_addr_reg <= addr;
+        w_left_reg <= beats;
+        w_burst_reg <= {BLW{1'b0}};
+        lane_reg <= {LW{1'b0}};
+        err_reg <= 1'b0;
+    end
+
+    if (rst) begin
+        aw_left_reg <= {LEN_WIDTH{1'b0}};
+        awvalid_reg <= 1'b0;
+        w_left_reg <= {LEN_WIDTH{1'b0}};
+        w_burst_reg <= {BLW{1'b0}};
+        lane_reg <= {LW{1'b0}};
+        wvalid_reg <= 1'b0;
+        wlast_reg <= 1'b0;
+        b_pending_reg <= {LEN_WIDTH{1'b0}};
+        err_reg <= 1'b0;
+    end
+end
+
+endmodule
+
+`resetall

@@ -1,0 +1,153 @@
+"""kmem_regs (control): the AXI-Lite register file against the register map of spec.json
+(pymodel.regmap) - read/write/strobes of every RW register, SLVERR on read-only registers and on
+writes while busy (STATUS.REFUSED), DECERR on unmapped offsets, the one-cycle start pulse, DONE and
+the error bits from the sequencer, write-1-to-clear, the interrupt; AXI-Lite channel pauses."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cocotb
+import numpy as np
+import pytest
+from cocotb.clock import Clock
+from cocotb.triggers import ClockCycles, RisingEdge
+from cocotbext.axi import AxiLiteBus, AxiLiteMaster, AxiResp
+from common import pause
+
+from pymodel import regmap
+
+HERE = Path(__file__).resolve().parent
+RW = {"N": 0xFFFFFFFF, "K": 0xFFFF, "G_SHIFT": 0x3F, "PTS_LO": 0xFFFFFFFF, "PTS_HI": 0xFFFFFFFF,
+      "PAR_LO": 0xFFFFFFFF, "PAR_HI": 0xFFFFFFFF, "STAT_LO": 0xFFFFFFFF, "STAT_HI": 0xFFFFFFFF}
+RO = ["ID", "VERSION", "CONFIG0", "CONFIG1", "CYCLES", "DROPPED"]
+
+
+class TB:
+    def __init__(self, dut):
+        self.dut = dut
+        Clock(dut.clk, 4, unit="ns").start(start_high=False)
+        self.axil = AxiLiteMaster(AxiLiteBus.from_prefix(dut, "s_axil"), dut.clk, dut.rst)
+        self.rng = np.random.default_rng(cocotb.RANDOM_SEED)
+        self.starts = 0
+        self.mon = None
+
+    async def count_starts(self):
+        while True:
+            await RisingEdge(self.dut.clk)
+            self.starts += int(self.dut.start.value)
+
+    async def reset(self):
+        d = self.dut
+        for s in ("busy", "pass_begin", "pass_end", "err_cfg", "err_rd", "err_wr"):
+            getattr(d, s).value = 0
+        d.cycles.value = 0x12345678
+        d.dropped.value = 77
+        d.rst.value = 1
+        await ClockCycles(d.clk, 3)
+        d.rst.value = 0
+        await RisingEdge(d.clk)
+        if self.mon is None:
+            self.mon = cocotb.start_soon(self.count_starts())
+
+    async def wr(self, name, value, strb_bytes=None):
+        off = regmap.offset(name)
+        data = int(value).to_bytes(4, "little")
+        if strb_bytes is not None:
+            off, data = off + strb_bytes[0], data[strb_bytes[0]:strb_bytes[1]]
+        return (await self.axil.write(off, data)).resp
+
+    async def rd(self, name):
+        r = await self.axil.read(regmap.offset(name), 4)
+        assert r.resp == AxiResp.OKAY, name
+        return int.from_bytes(r.data, "little")
+
+    async def pulse(self, sig, **values):
+        d = self.dut
+        for k, v in values.items():
+            getattr(d, k).value = v
+        getattr(d, sig).value = 1
+        await RisingEdge(d.clk)
+        getattr(d, sig).value = 0
+
+
+@cocotb.test()
+@cocotb.parametrize(pauses=[None, pause])
+async def run_test_registers(dut, pauses):
+    tb = TB(dut)
+    if pauses:
+        for ch in (tb.axil.write_if.aw_channel, tb.axil.write_if.w_channel, tb.axil.write_if.b_channel,
+                   tb.axil.read_if.ar_channel, tb.axil.read_if.r_channel):
+            ch.set_pause_generator(pauses())
+    await tb.reset()
+    assert await tb.rd("ID") == regmap.id_value()
+    assert await tb.rd("CYCLES") == 0x12345678 and await tb.rd("DROPPED") == 77
+    vals = {}
+    for name, mask in RW.items():
+        v = int(tb.rng.integers(0, 1 << 32))
+        assert await tb.wr(name, v) == AxiResp.OKAY
+        vals[name] = v & mask
+    for name, want in vals.items():
+        assert await tb.rd(name) == want, name
+    # one byte lane
+    assert await tb.wr("N", 0xAB << 16, strb_bytes=(2, 3)) == AxiResp.OKAY
+    assert await tb.rd("N") == (vals["N"] & ~0xFF0000) | 0xAB0000
+    for name in RO:
+        before = await tb.rd(name)
+        assert await tb.wr(name, 0xFFFFFFFF) == AxiResp.SLVERR, name
+        assert await tb.rd(name) == before
+    assert (await tb.axil.read(0xF0, 4)).resp == AxiResp.DECERR
+    assert (await tb.axil.write(0xF0, bytes(4))).resp == AxiResp.DECERR
+    assert await tb.rd("STATUS") == 0  # nothing refused: read-only writes are not "while busy"
+    # ALG and IRQ_EN read back; START reads 0 and pulses once
+    ctrl = regmap.bit("CTRL", "START") | regmap.bit("CTRL", "ALG") | regmap.bit("CTRL", "IRQ_EN")
+    assert await tb.wr("CTRL", ctrl) == AxiResp.OKAY
+    await ClockCycles(dut.clk, 2)
+    assert tb.starts == 1 and int(dut.alg.value) == 1
+    assert await tb.rd("CTRL") == regmap.bit("CTRL", "ALG") | regmap.bit("CTRL", "IRQ_EN")
+
+
+@cocotb.test()
+async def run_test_busy_status_irq(dut):
+    tb = TB(dut)
+    await tb.reset()
+    assert await tb.wr("CTRL", regmap.bit("CTRL", "IRQ_EN")) == AxiResp.OKAY
+    assert await tb.wr("N", 100) == AxiResp.OKAY
+    dut.busy.value = 1
+    await tb.pulse("pass_begin")
+    for name in list(RW) + ["CTRL"]:
+        assert await tb.wr(name, 5) == AxiResp.SLVERR, name
+    assert await tb.rd("N") == 100
+    st = await tb.rd("STATUS")
+    assert st & regmap.bit("STATUS", "BUSY") and st & regmap.bit("STATUS", "REFUSED")
+    assert tb.starts == 0
+    assert await tb.wr("STATUS", regmap.bit("STATUS", "REFUSED")) == AxiResp.OKAY  # allowed while busy
+    assert not await tb.rd("STATUS") & regmap.bit("STATUS", "REFUSED")
+    # end of pass with a read error: DONE, ERR_RD, the interrupt
+    assert not int(dut.irq.value)
+    dut.busy.value = 0
+    await tb.pulse("pass_end", err_rd=1)
+    dut.err_rd.value = 0
+    st = await tb.rd("STATUS")
+    assert st & regmap.bit("STATUS", "DONE") and st & regmap.bit("STATUS", "ERR_RD")
+    assert not st & (regmap.bit("STATUS", "ERR_CFG") | regmap.bit("STATUS", "ERR_WR"))
+    assert int(dut.irq.value)
+    assert await tb.wr("STATUS", regmap.bit("STATUS", "DONE")) == AxiResp.OKAY
+    await RisingEdge(dut.clk)
+    assert not int(dut.irq.value)
+    assert await tb.rd("STATUS") & regmap.bit("STATUS", "ERR_RD")  # errors stay until the next pass
+    await tb.pulse("pass_begin")
+    assert await tb.rd("STATUS") == 0
+    # IRQ_EN off: DONE without the interrupt
+    assert await tb.wr("CTRL", 0) == AxiResp.OKAY
+    await tb.pulse("pass_end", err_cfg=1)
+    assert await tb.rd("STATUS") & regmap.bit("STATUS", "ERR_CFG")
+    assert not int(dut.irq.value)
+
+
+@pytest.mark.parametrize("sim", ["icarus", "verilator"])
+def test_kmem_regs(sim):
+    from pymodel.simenv import RTL, run_cocotb
+
+    run_cocotb(sim=sim, toplevel="kmem_regs", test_module="test_kmem_regs", test_dir=HERE,
+               parameters={"K_MAX": 16}, sources=[RTL / "kmem_regs.v"])
