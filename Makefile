@@ -28,7 +28,7 @@ help:
 	@echo "make sim MODULE=m SIM=icarus|verilator - one module's cocotb testbench (tb/m)"
 	@echo "make run     - main job: GMM map of the default room scene (N~90K, K=128, 10 Km + 25 EM)"
 	@echo "make bench   - timing benchmark: fixed-point model and float reference vs scikit-learn"
-	@echo "make synth   - Yosys synth_xilinx of the core at K_MAX=128 (SYNTH_K=, SYNTH_PRESET=)"
+	@echo "make synth   - Yosys synth_xilinx of the IP at K_MAX=128 (SYNTH_TOP=kmem_core, SYNTH_K=, SYNTH_PRESET=)"
 	@echo "make clean   - remove build and output folders"
 
 # ---------------------------------------------------------------- setup
@@ -81,11 +81,12 @@ run: setup
 	  --km-iters 10 --em-iters 25 \
 	  --out $(OUT)/room.gmm --report $(OUT)/room_report.json --plot $(OUT)/room.png
 
-# Yosys synthesis of the core (K_MAX=128, Exp5 unless SYNTH_K / SYNTH_PRESET say otherwise)
+# Yosys synthesis of the IP (kmem_top, K_MAX=128, Exp5 unless SYNTH_TOP / SYNTH_K / SYNTH_PRESET say otherwise)
+SYNTH_TOP ?= kmem_top
 SYNTH_K ?= 128
 SYNTH_PRESET ?= exp5
 synth: setup
-	$(VPY) -m pymodel.synth --preset $(SYNTH_PRESET) --k $(SYNTH_K) --out-dir $(OUT)/synth
+	$(VPY) -m pymodel.synth --top $(SYNTH_TOP) --preset $(SYNTH_PRESET) --k $(SYNTH_K) --out-dir $(OUT)/synth
 
 bench: setup
 	$(VENV)/bin/game bench --out $(OUT)/bench.json

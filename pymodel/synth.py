@@ -1,4 +1,4 @@
-"""`make synth`: Yosys synth_xilinx (UltraScale+) of the KmEM core with the parameters of a spec
+"""`make synth`: Yosys synth_xilinx (UltraScale+) of the KmEM IP or core with the parameters of a spec
 preset; prints LUT/FF/DSP/BRAM counts against the ZCU102 and the paper's Table II, and the
 longest combinational path (ltp), and fails on latches or combinational loops."""
 
@@ -16,14 +16,16 @@ from .io import write_json
 
 RTL = Path(__file__).resolve().parent.parent / "rtl"
 CORE = ["kmem_core", "calprob", "allocate_resp", "recip_unit", "collect_stat", "axis_fifo"]
+TOP = ["kmem_top", "kmem_regs", "axi_rd_dma", "point_unpack", "param_load", "stat_writer", *CORE]
+SOURCES = {"kmem_core": CORE, "kmem_top": TOP}
 ZCU102 = {"LUT": 274_080, "FF": 548_160, "DSP": 2_520, "BRAM": 1_824}
 DEFAULT_SH_U = -4  # rtl/kmem_core.v and rtl/calprob.v
 PAPER_TABLE2 = {"LUT": 0.64, "FF": 0.08, "DSP": 0.20, "BRAM": 0.09}  # GAME at K = 128
 
 
-def script(preset: str, k_max: int) -> str:
-    srcs = " ".join(str(RTL / f"{m}.v") for m in CORE)
-    params = spec.rtl_parameters("kmem_core", preset, k_max)
+def script(preset: str, k_max: int, top: str = "kmem_top", share: bool = False) -> str:
+    srcs = " ".join(str(RTL / f"{m}.v") for m in SOURCES[top])
+    params = spec.rtl_parameters(top, preset, k_max)
     # Yosys 0.23's chparam cannot parse a negative value; the only negative one (SH_U = -4, a left
     # shift, Exp3 and Exp5) is the RTL default, so it is left to the default
     if params["SH_U"] < 0:
@@ -31,13 +33,25 @@ def script(preset: str, k_max: int) -> str:
             raise ValueError(f"SH_U = {params['SH_U']}: Yosys cannot set negative parameters")
         del params["SH_U"]
     chp = " ".join(f"-set {k} {v}" for k, v in params.items())
+    synth = f"synth_xilinx -family xcup -top {top} -flatten"
+    if share:
+        steps = [synth]
+    else:
+        # synth_xilinx with its coarse step minus `share` (SAT-based resource sharing), which ran for
+        # over 20 minutes at K_MAX = 128 without finishing; the RTL shares what matters by hand
+        steps = [f"{synth} -run begin:coarse",
+                 "techmap -map +/cmp2lut.v -map +/cmp2lcu.v -D LUT_WIDTH=6", "alumacc", "opt", "memory -nomap",
+                 "opt_clean",
+                 f"{synth} -run map_memory:"]
     return "\n".join([
         f"read_verilog -sv -I{RTL} {srcs}",
-        f"chparam {chp} kmem_core",
-        "synth_xilinx -family xcup -top kmem_core -flatten",
+        f"chparam {chp} {top}",
+        *steps,
         "check -assert",
         "tee -o stat.txt stat",
-        "tee -o ltp.txt ltp -noff",
+        # logic depth between registers: flip-flops, SRLs and RAMs are path ends (ltp -noff alone
+        # only knows Yosys' internal flip-flop types, not FDRE & co.)
+        "tee -o ltp.txt ltp -noff * t:FD* %d t:SRL* %d t:RAM* %d",
     ]) + "\n"
 
 
@@ -55,11 +69,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pymodel.synth", description=__doc__.splitlines()[0])
     ap.add_argument("--preset", default="exp5")
     ap.add_argument("--k", type=int, default=128)
+    ap.add_argument("--top", default="kmem_top", choices=sorted(SOURCES))
+    ap.add_argument("--share", action="store_true", help="run Yosys' SAT-based share pass (slow at large K)")
     ap.add_argument("--out-dir", default="out/synth")
     a = ap.parse_args(argv)
-    out = Path(a.out_dir) / f"{a.preset}-k{a.k}"
+    out = Path(a.out_dir) / f"{a.top}-{a.preset}-k{a.k}"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "synth.ys").write_text(script(a.preset, a.k))
+    (out / "synth.ys").write_text(script(a.preset, a.k, a.top, a.share))
     t0 = time.perf_counter()
     r = subprocess.run(["yosys", "-q", "-l", "yosys.log", "synth.ys"], cwd=out)
     wall = time.perf_counter() - t0
@@ -75,13 +91,13 @@ def main(argv=None) -> int:
     m = re.search(r"Longest topological path in \S+ \(length=(\d+)\)", (out / "ltp.txt").read_text())
     st["ltp"] = int(m.group(1)) if m else None
     st["wall_s"] = round(wall, 1)
-    print(f"Yosys synth_xilinx -family xcup, kmem_core, {a.preset}, K_MAX = {a.k} ({wall:.0f} s)")
+    print(f"Yosys synth_xilinx -family xcup, {a.top}, {a.preset}, K_MAX = {a.k} ({wall:.0f} s)")
     print("| resource | used | ZCU102 | share | paper (GAME, K=128) |")
     print("|---|---:|---:|---:|---:|")
     for key in ("LUT", "FF", "DSP", "BRAM"):
         print(f"| {key} | {st[key]:g} | {ZCU102[key]:,} | {st[key] / ZCU102[key]:.1%} | {PAPER_TABLE2[key]:.0%} |")
     print(f"longest combinational path (ltp): {st['ltp']} cells; SRLs {st['SRL']}, LUT-RAM cells {st['LUTRAM_cells']}")
-    write_json(out / "synth.json", {"preset": a.preset, "k_max": a.k, **st})
+    write_json(out / "synth.json", {"top": a.top, "preset": a.preset, "k_max": a.k, "share": a.share, **st})
     return 0
 
 
