@@ -19,14 +19,17 @@ JOBS ?= 2
 # Simulator environment exported by the helper (only once the venv exists).
 SIMENV = $(shell $(VPY) -m pymodel.simenv --shell)
 
-.PHONY: help setup system-packages test sim lint run synth bench clean distclean spec-check
+.PHONY: help setup system-packages test sim lint run run-model regression fps synth bench clean distclean spec-check
 
 help:
 	@echo "make setup   - install system packages (apt-get), the venv and pinned Python packages"
 	@echo "make test    - the CI suite (pytest, parallel); under 20 min on 2 cores"
 	@echo "make lint    - verilator --lint-only -Wall over rtl/*.v, ruff over Python"
 	@echo "make sim MODULE=m SIM=icarus|verilator - one module's cocotb testbench (tb/m)"
-	@echo "make run     - main job: GMM map of the default room scene (N~90K, K=128, 10 Km + 25 EM)"
+	@echo "make run     - main job: GMM map of the default room scene (N~90K, K=128, 10 Km + 25 EM) on the RTL (Verilator)"
+	@echo "make run-model - the same on the bit-exact model only"
+	@echo "make regression - full-system co-simulation matrix (scenes x K x N x presets), summary table"
+	@echo "make fps     - Table III (ms per pass, fps) from the co-simulation's cycle counts"
 	@echo "make bench   - timing benchmark: fixed-point model and float reference vs scikit-learn"
 	@echo "make synth   - Yosys synth_xilinx of the IP at K_MAX=128 (SYNTH_TOP=kmem_core, SYNTH_K=, SYNTH_PRESET=)"
 	@echo "make clean   - remove build and output folders"
@@ -69,6 +72,7 @@ sim: setup
 
 lint: setup
 	@$(SIMENV) $(VPY) -m pymodel.simenv --lint rtl
+	@$(SIMENV) $(VPY) -m pymodel.simenv --lint tb/hdl
 	@$(SIMENV) $(VPY) -m pymodel.simenv --lint tests/toolchain
 	$(VENV)/bin/ruff check pymodel tests tb
 
@@ -77,9 +81,20 @@ spec-check: setup
 
 # ---------------------------------------------------------------- jobs
 run: setup
-	$(VENV)/bin/game fit --scene room --k 128 --backend fixed --preset exp5 \
+	$(SIMENV) $(VENV)/bin/game fit --scene room --k 128 --backend rtl --sim verilator --preset exp5 \
 	  --km-iters 10 --em-iters 25 \
 	  --out $(OUT)/room.gmm --report $(OUT)/room_report.json --plot $(OUT)/room.png
+
+run-model: setup
+	$(VENV)/bin/game fit --scene room --k 128 --backend fixed --preset exp5 \
+	  --km-iters 10 --em-iters 25 \
+	  --out $(OUT)/room_model.gmm --report $(OUT)/room_model_report.json --plot $(OUT)/room_model.png
+
+regression: setup
+	$(SIMENV) $(VPY) -m pymodel.regression --out-dir $(OUT)
+
+fps: setup
+	$(SIMENV) $(VENV)/bin/game fps --out $(OUT)/fps.json
 
 # Yosys synthesis of the IP (kmem_top, K_MAX=128, Exp5 unless SYNTH_TOP / SYNTH_K / SYNTH_PRESET say otherwise)
 SYNTH_TOP ?= kmem_top
@@ -89,7 +104,7 @@ synth: setup
 	$(VPY) -m pymodel.synth --top $(SYNTH_TOP) --preset $(SYNTH_PRESET) --k $(SYNTH_K) --out-dir $(OUT)/synth
 
 bench: setup
-	$(VENV)/bin/game bench --out $(OUT)/bench.json
+	$(SIMENV) $(VENV)/bin/game bench --out $(OUT)/bench.json
 
 clean:
 	rm -rf $(OUT) sim_build tb/*/sim_build .pytest_cache

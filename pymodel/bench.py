@@ -1,6 +1,8 @@
 """`make bench`: frame time (N ~ 90K, K = 128, 10 K-means + 25 EM passes) of the
-fixed-point model and the float reference against scikit-learn on the same points,
-measured in the same run; medians of several repeats and ratios between them."""
+fixed-point model and the float reference against scikit-learn on the same points, and of the
+full-frame co-simulation on Verilator (the RTL with the Python PS, every pass checked), measured
+in the same run; medians of several repeats and ratios between them, and where the co-simulation's
+time goes (the simulator alone, measured by running the same DUT with Python idle)."""
 
 from __future__ import annotations
 
@@ -49,6 +51,37 @@ def _memory(k: int) -> dict:
     return out
 
 
+def _cosim(pts, k, km, em, repeats, rows) -> dict:
+    from . import cosim
+
+    t = time.perf_counter()
+    cosim.fit(pts[:2000], min(k, 8), "exp5", 1, 1, sim="verilator", k_max=128, track_ll=False)  # build, once
+    build_s = time.perf_counter() - t
+    runs = []
+    for _ in range(repeats):
+        res = cosim.fit(pts, k, "exp5", km, em, sim="verilator", k_max=128, track_ll=False)
+        runs.append(res.hw)
+    walls = [r["wall_s"]["frame"] for r in runs]
+    med = statistics.median(walls)
+    r = runs[walls.index(sorted(walls)[len(walls) // 2])]
+    w = r["wall_s"]
+    cycles = sum(r["cycles"])
+    idle_rate = w["idle_sim_cycles"] / w["idle_sim_s"]
+    sim_only = cycles / idle_rate
+    out = {"median_frame_s": med, "runs_s": walls, "first_build_and_warmup_s": build_s, "cycles_total": cycles,
+           "split_s": {"hardware_passes": w["hw_passes"], "of_which_simulator_alone": sim_only,
+                       "of_which_python_ps_and_registers": w["hw_passes"] - sim_only,
+                       "ps_between_passes": w["ps_other"], "model_check_overlapped": w["model_check_overlapped"]},
+           "sim_cycles_per_s_python_idle": idle_rate, "sim_cycles_per_s_in_frame": cycles / w["hw_passes"],
+           "ratio_vs_fixed_model": med / rows["fixed_exp5"]["median_s"],
+           "ratio_vs_sklearn": med / rows["sklearn"]["median_s"]}
+    print(f"cosim (Verilator, K_MAX=128) median {med:7.2f} s per frame  (runs: " + ", ".join(f"{t:.2f}" for t in walls)
+          + f"); {cycles} cycles: simulator alone ~{sim_only:.1f} s ({idle_rate / 1e3:.0f}K cycles/s with Python "
+          f"idle), Python PS during passes {w['hw_passes'] - sim_only:.1f} s, PS between passes {w['ps_other']:.1f} s; "
+          f"{out['ratio_vs_fixed_model']:.2f} x the fixed-point model alone", flush=True)
+    return out
+
+
 def run_bench(args) -> int:
     from sklearn.cluster import KMeans
     from sklearn.exceptions import ConvergenceWarning
@@ -86,8 +119,9 @@ def run_bench(args) -> int:
     print(f"\nframe: N={pts.shape[0]} K={k} passes {km} K-means + {em} EM; ratios to scikit-learn (same run):")
     for name, r in rows.items():
         print(f"  {name:12s} {r['ratio_vs_sklearn']:6.2f} x")
+    cos = None if args.no_cosim else _cosim(pts, k, km, em, args.repeats, rows)
     mem = _memory(k)
-    report = {"memory": mem, "n_points": int(pts.shape[0]), "k": k, "km_iters": km, "em_iters": em,
+    report = {"cosim": cos, "memory": mem, "n_points": int(pts.shape[0]), "k": k, "km_iters": km, "em_iters": em,
               "repeats": args.repeats, "machine": platform.platform(), "cpu_count": __import__("os").cpu_count(),
               "numpy": np.__version__, "results": rows}
     write_json(args.out, report)

@@ -54,8 +54,10 @@ def validate_fit(args, n_points: int) -> None:
     if args.km_iters + args.em_iters == 0:
         raise InputError("nothing to do: --km-iters and --em-iters are both 0")
     pr = spec.preset(args.preset)
-    if args.backend == "fixed" and pr.is_float:
+    if args.backend in ("fixed", "rtl") and pr.is_float:
         raise InputError(f"preset {pr.name} is the float preset; use --backend float")
+    if args.backend == "rtl" and args.k_max is not None and not args.k <= args.k_max <= kmax:
+        raise InputError(f"--k-max must be in K..{kmax} (K = {args.k}), got {args.k_max}")
 
 
 def cmd_fit(args) -> int:
@@ -76,12 +78,26 @@ def cmd_fit(args) -> int:
         preset_name = "exp1"
         extra = {}
     else:
-        res = fixed.fit(pts, args.k, args.preset, args.km_iters, args.em_iters, tol=args.tol,
-                        init=args.init, seed=args.seed, progress=bar.update)
+        if args.backend == "rtl":
+            from . import cosim
+
+            try:
+                res = cosim.fit(pts, args.k, args.preset, args.km_iters, args.em_iters, tol=args.tol,
+                                init=args.init, seed=args.seed, sim=args.sim, k_max=args.k_max,
+                                progress=bar.update)
+            except RuntimeError as exc:
+                bar.close()
+                print(f"game: {exc}", file=sys.stderr)
+                return 1
+        else:
+            res = fixed.fit(pts, args.k, args.preset, args.km_iters, args.em_iters, tol=args.tol,
+                            init=args.init, seed=args.seed, progress=bar.update)
         preset_name = spec.preset(args.preset).name
         g = res.grid
         extra = {"grid": {"offset_m": list(g.offset), "fl_z": g.fl, "bw_z": g.bw, "lsb_m": g.lsb_m},
                  "z_saturated": res.extra["z_saturated"]}
+        if args.backend == "rtl":
+            extra["rtl"] = rtl_report(res.hw, args.clock_mhz)
     wall = time.perf_counter() - t0
     bar.close()
     report = {
@@ -107,6 +123,8 @@ def cmd_fit(args) -> int:
     if args.plot:
         plot_map(args.plot, pts, res.params,
                  title=f"{report['input']}: {args.backend} {preset_name}, K={args.k}, N={pts.shape[0]}")
+    if not args.quiet and args.backend == "rtl":
+        print_rtl(report["rtl"])
     if not args.quiet:
         print(f"{args.backend}/{preset_name}: N={pts.shape[0]} K={args.k} passes km={report['passes']['km']} "
               f"em={report['passes']['em']} loglik={report['final_loglik']:.4f} "
@@ -114,6 +132,67 @@ def cmd_fit(args) -> int:
         written = [f for f in (args.out, args.report, args.plot) if f]
         if written:
             print("wrote " + ", ".join(written))
+    return 0
+
+
+def rtl_report(hw: dict, clock_mhz: float) -> dict:
+    """The co-simulation's part of a fit report: cycles, fps, the bit-exact check, wall times."""
+    from . import cosim
+
+    return {
+        "sim": hw["sim"], "k_max": hw["k_max"], "data_width": hw["data_width"],
+        "cycles_per_pass": hw["cycles"], "cycles_total": int(sum(hw["cycles"])),
+        "bit_exact": {"checked_passes": len(hw["cycles"]) if hw["checked"] else 0,
+                      "mismatches": hw["mismatches"]},
+        "fps": cosim.frame_time(hw["cycles"], hw["n"], clock_mhz),
+        "wall_s": {k: round(v, 3) if isinstance(v, float) else v for k, v in hw["wall_s"].items()},
+    }
+
+
+def print_rtl(r: dict) -> None:
+    cyc = r["cycles_per_pass"]
+    print(f"rtl ({r['sim']}, K_MAX={r['k_max']}, {r['data_width']}-bit AXI): cycles per pass " +
+          " ".join(str(c) for c in cyc))
+    f = r["fps"]
+    chk = r["bit_exact"]
+    print(f"  bit-exact vs pymodel.fixed: {chk['checked_passes']} passes checked, {chk['mismatches']} mismatches")
+    print(f"  total {f['cycles_total']} cycles = {f['ip_ms']:.3f} ms at {f['clock_mhz']:g} MHz "
+          f"({f['ms_per_pass_mean']:.3f} ms per pass): {f['ip_fps']:.1f} fps for the IP alone; "
+          f"{f['system_fps']:.1f} fps with the PS model ({f['ps_us_per_pass']:g} us per pass + "
+          f"{f['ps_ns_per_point']:g} ns per point, docs/cosim.md)")
+
+
+def cmd_fps(args) -> int:
+    from . import cosim, scenes
+
+    pts = scenes.load_scene(args.scene, n_target=args.n, seed=args.seed)
+    rows = []
+    for k in args.ks:
+        res = cosim.fit(pts, k, args.preset, 1, 1, sim=args.sim, k_max=args.k_max)
+        cyc = res.hw["cycles"]
+        if len(set(cyc)) != 1:
+            print(f"game fps: note: K={k}: passes differ in length {cyc}", file=sys.stderr)
+        per_pass = max(cyc)
+        frame = cosim.frame_time([per_pass] * (args.km_iters + args.em_iters), pts.shape[0], args.clock_mhz)
+        rows.append({"k": k, "n": int(pts.shape[0]), "cycles_per_pass": per_pass,
+                     "cycles_per_point": per_pass / pts.shape[0],
+                     "ms_per_pass": per_pass / (args.clock_mhz * 1e3), **frame,
+                     "mismatches": res.hw["mismatches"], "k_max": res.hw["k_max"]})
+    lines = [f"Table III from the co-simulation ({args.sim}, K_MAX = {rows[0]['k_max']}, N = {rows[0]['n']}, "
+             f"{args.clock_mhz:g} MHz, {args.km_iters} K-means + {args.em_iters} EM passes)", "",
+             "| K | cycles per pass | cycles per point | ms per pass | IP fps | system fps (PS model) "
+             "| GAME (paper) ms per pass / fps |",
+             "|---:|---:|---:|---:|---:|---:|---|"]
+    for r in rows:
+        lines.append(f"| {r['k']} | {r['cycles_per_pass']:,} | {r['cycles_per_point']:.3f} | {r['ms_per_pass']:.3f} "
+                     f"| {r['ip_fps']:.1f} | {r['system_fps']:.1f} | 0.48 / 59 |")
+    lines += ["", "Paper, K = 128, one EM pass: 1080Ti 39.2 ms, TX2 273.7 ms (GAME 0.48 ms)."]
+    text = "\n".join(lines)
+    print(text)
+    if args.out:
+        from . import io
+
+        io.write_json(args.out, {"rows": rows, "sim": args.sim, "table": text})
     return 0
 
 
@@ -287,7 +366,12 @@ def build_parser() -> argparse.ArgumentParser:
     src.add_argument("--scene", help="named scene: room, blobs, bunny, tum-fr3, pcl-office")
     f.add_argument("--k", type=int, required=True, help="number of components (1..128)")
     f.add_argument("--n", type=_positive_int, default=None, help="voxel-filter to about N points")
-    f.add_argument("--backend", choices=["float", "fixed"], default="fixed")
+    f.add_argument("--backend", choices=["float", "fixed", "rtl"], default="fixed",
+                   help="float reference, bit-exact model, or the RTL in co-simulation")
+    f.add_argument("--sim", choices=["verilator", "icarus"], default="verilator", help="simulator (--backend rtl)")
+    f.add_argument("--k-max", type=int, default=None,
+                   help="K_MAX of the RTL build (--backend rtl; default 128 on Verilator, next power of 2 on Icarus)")
+    f.add_argument("--clock-mhz", type=float, default=250.0, help="clock for the fps estimate (--backend rtl)")
     f.add_argument("--preset", default=None, help="fixed-point preset exp2..exp6 (default exp5)")
     f.add_argument("--km-iters", type=_positive_int, default=10)
     f.add_argument("--em-iters", type=_positive_int, default=25)
@@ -369,12 +453,27 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--out-dir", default="out")
     v.set_defaults(func=cmd_navigate)
 
+    p = sub.add_parser("fps", help="Table III: ms per pass and fps from the co-simulation's cycle counts")
+    p.add_argument("--scene", default="room")
+    p.add_argument("--n", type=_positive_int, default=90_000)
+    p.add_argument("--ks", type=lambda s: [int(v) for v in s.split(",")], default=[32, 64, 128])
+    p.add_argument("--preset", default="exp5")
+    p.add_argument("--sim", choices=["verilator", "icarus"], default="verilator")
+    p.add_argument("--k-max", type=int, default=None)
+    p.add_argument("--clock-mhz", type=float, default=250.0)
+    p.add_argument("--km-iters", type=_positive_int, default=10)
+    p.add_argument("--em-iters", type=_positive_int, default=25)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="out/fps.json")
+    p.set_defaults(func=cmd_fps)
+
     b = sub.add_parser("bench", help="frame time of the models vs scikit-learn (medians, ratios)")
     b.add_argument("--n", type=_positive_int, default=90_000)
     b.add_argument("--k", type=int, default=128)
     b.add_argument("--repeats", type=int, default=3)
     b.add_argument("--km-iters", type=_positive_int, default=10)
     b.add_argument("--em-iters", type=_positive_int, default=25)
+    b.add_argument("--no-cosim", action="store_true", help="skip the full-frame co-simulation")
     b.add_argument("--out", default="out/bench.json")
     b.set_defaults(func=cmd_bench)
     return ap

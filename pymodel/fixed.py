@@ -79,7 +79,8 @@ class Stats:
         for name in ("eta", "rho", "tau"):
             a, b = getattr(self, name), getattr(other, name)
             for idx in zip(*np.nonzero(a != b), strict=True):
-                out.append(f"component {idx[0]} {name}{list(idx[1:]) or ''}: {a[idx]} != {b[idx]}")
+                sub = [int(i) for i in idx[1:]]
+                out.append(f"component {int(idx[0])} {name}{sub or ''}: {a[idx]} != {b[idx]}")
         for name in ("dropped", "points"):
             if getattr(self, name) != getattr(other, name):
                 out.append(f"{name}: {getattr(self, name)} != {getattr(other, name)}")
@@ -309,12 +310,15 @@ def fit(
     init: str = "interval",
     seed: int = 0,
     progress=None,
+    pass_fn=None,
 ) -> FixedFit:
     """Algorithm 3 on the integer model, with the PS steps in float64.
 
     Returns the map in metres (``params``), the grid, and per pass: log-likelihood of the
     float map on the original points, empty components, dropped points (and, with
     ``keep_stats``, the Stats and the parameter codes the IP was given).
+    ``pass_fn(z, hw, alg) -> Stats`` runs one pass instead of :func:`run_pass` (the co-simulation
+    passes the RTL here; the schedule and every PS step stay this function's).
     """
     pr = preset(preset_name)
     if pr.is_float:
@@ -329,7 +333,7 @@ def fit(
     res.extra["z_saturated"] = grid.saturated(x)
 
     for i, alg in enumerate(["km"] * km_iters + ["em"] * em_iters):
-        st = run_pass(pr, z, hw, alg, chunk)
+        st = pass_fn(z, hw, alg) if pass_fn else run_pass(pr, z, hw, alg, chunk)
         p, empty = stats_to_params(pr, st, p, reg_grid)
         if keep_stats:
             res.stats.append(st)

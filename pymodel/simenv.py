@@ -86,17 +86,20 @@ def check() -> int:
 
 
 def lint(folder: str) -> int:
-    """verilator --lint-only -Wall over every module in ``folder`` (waivers in folder/lint.vlt)."""
+    """verilator --lint-only -Wall over every module in ``folder``; modules it instantiates are
+    found there or in rtl/ (waivers: rtl/lint.vlt, and folder/lint.vlt if there is one)."""
     env = sim_env()
     d = Path(folder)
     srcs = sorted(d.glob("*.v"))
     if not srcs:
         print(f"lint: no Verilog modules in {folder}/ yet (nothing to lint)")
         return 0
-    waiver = [str(d / "lint.vlt")] if (d / "lint.vlt").exists() else []
+    rtl = Path(__file__).resolve().parent.parent / "rtl"
+    waiver = [str(p) for p in dict.fromkeys([rtl / "lint.vlt", d / "lint.vlt"]) if p.exists()]
     rc = 0
     for src in srcs:
-        cmd = ["verilator", "--lint-only", "-Wall", f"-I{d}", *waiver, str(src), "--top-module", src.stem]
+        cmd = ["verilator", "--lint-only", "-Wall", f"-I{d}", "-y", str(d), f"-I{rtl}", "-y", str(rtl), *waiver,
+               str(src), "--top-module", src.stem]
         r = subprocess.run(cmd, env=env)
         rc |= r.returncode
     print(f"lint: {len(srcs)} module(s), {'clean' if rc == 0 else 'FAILED'}")
@@ -136,12 +139,15 @@ def case_name(sim: str, parameters: dict) -> str:
 
 
 def run_cocotb(*, sim: str, toplevel: str, test_module: str, test_dir: Path, parameters: dict | None = None,
-               sources: list[Path] | None = None, testcase: str | None = None, seed: int | None = None) -> None:
+               sources: list[Path] | None = None, testcase: str | None = None, seed: int | None = None,
+               extra_env: dict | None = None, build_tag: str = "", verilator_args: list[str] | None = None) -> None:
     """Build ``toplevel`` from rtl/ with ``parameters`` and run the cocotb ``test_module`` on ``sim``.
 
     ``seed`` defaults to $GAME_SEED (replay a logged run), else cocotb picks one and logs it.
     WAVES=1 in the environment dumps waveforms (FST on Verilator, the simulator's default on
-    Icarus). Fails (AssertionError) unless at least one test ran and none failed.
+    Icarus). ``extra_env`` reaches the test process; ``build_tag`` separates build folders of runs
+    that may overlap with the same parameters. Fails (AssertionError) unless at least one test ran
+    and none failed.
     """
     if sim not in SIMS:
         raise ValueError(f"sim must be one of {SIMS}")
@@ -153,16 +159,22 @@ def run_cocotb(*, sim: str, toplevel: str, test_module: str, test_dir: Path, par
         seed = int(os.environ["GAME_SEED"])
     waves = os.environ.get("WAVES", "0") not in ("", "0")
     runner = get_runner(sim)
-    build_dir = Path(test_dir) / "sim_build" / (case_name(sim, parameters) + ("-waves" if waves else ""))
-    build_args = list(VERILATOR_BUILD_ARGS) if sim == "verilator" else []
+    build_dir = Path(test_dir) / "sim_build" / (build_tag + case_name(sim, parameters) + ("-waves" if waves else ""))
+    build_args = list(VERILATOR_BUILD_ARGS) + list(verilator_args or []) if sim == "verilator" else []
     if sim == "verilator" and waves:
         build_args += ["--trace-fst", "--trace-structs"]
     runner.build(sources=sources or [RTL / f"{toplevel}.v"], hdl_toplevel=toplevel, build_dir=build_dir,
                  build_args=build_args, parameters=parameters, includes=[RTL], waves=waves)
-    env = {"PYTHONPATH": os.pathsep.join([str(test_dir), str(REPO / "tb"), str(REPO)])}
-    results = runner.test(hdl_toplevel=toplevel, test_module=test_module, test_dir=test_dir, build_dir=build_dir,
-                          extra_env=env, testcase=testcase, seed=seed, waves=waves,
-                          results_xml=str((build_dir / "results.xml").resolve()))
+    # cocotbext-axi 0.1.28 trips cocotb 2.1's deprecation warnings on every transfer
+    env = {"PYTHONWARNINGS": "ignore::DeprecationWarning", **(extra_env or {}),
+           "PYTHONPATH": os.pathsep.join([str(test_dir), str(REPO / "tb"), str(REPO)])}
+    results_xml = (build_dir / "results.xml").resolve()
+    try:
+        results = runner.test(hdl_toplevel=toplevel, test_module=test_module, test_dir=test_dir,
+                              build_dir=build_dir, extra_env=env, testcase=testcase, seed=seed, waves=waves,
+                              results_xml=str(results_xml))
+    except SystemExit as e:  # the runner exits when a test fails
+        raise AssertionError(f"cocotb tests failed (exit {e.code}); see {results_xml}") from None
     total, failed = get_results(results)
     assert total > 0, f"no cocotb test ran ({results})"
     assert failed == 0, f"{failed} of {total} cocotb tests failed; see {results}"

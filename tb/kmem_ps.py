@@ -11,9 +11,9 @@ the statistics back.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
-import cocotb
 import numpy as np
 from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge, with_timeout
@@ -23,6 +23,7 @@ from pymodel import fixed, layout, regmap, spec
 
 GUARD = 0xA5
 ALIGN = int(spec.raw()["limits"]["addr_align"])
+ERR_MASK = regmap.bit("STATUS", "ERR_CFG") | regmap.bit("STATUS", "ERR_RD") | regmap.bit("STATUS", "ERR_WR")
 
 
 class Ddr:
@@ -30,6 +31,7 @@ class Ddr:
 
     def __init__(self, size: int, fill: int = GUARD):
         self.mem = bytearray([fill]) * size
+        self.size = size
         self.fail: list[tuple[int, int, str]] = []  # (start, end, "r"/"w"/"rw")
         self.reads: list[tuple[int, int]] = []
         self.writes: list[tuple[int, int]] = []
@@ -56,6 +58,38 @@ class Ddr:
         return bytes(self.mem[address:address + length])
 
 
+class BackdoorDdr:
+    """The Verilog ddr_model's word array (tb/hdl/ddr_model.v, instance ``ddr`` of kmem_sys), read and
+    written through the simulator: the frames' fast path, where no beat goes through Python."""
+
+    def __init__(self, mem, beat: int, words: int):
+        self.words, self.beat = mem, beat
+        self.size = words * beat
+
+    def _word(self, i: int) -> bytes:
+        v = self.words[i].value
+        return (int(v) if v.is_resolvable else 0).to_bytes(self.beat, "little")  # never written: X
+
+    def load(self, address: int, data: bytes) -> None:
+        b = self.beat
+        first, end = address // b, (address + len(data) + b - 1) // b
+        if end * b > self.size:
+            raise ValueError(f"0x{address:x}+{len(data)} is beyond the DDR model ({self.size} bytes)")
+        buf = bytearray(self._word(first)) if address % b else bytearray()
+        buf += data
+        if len(buf) % b:
+            buf += self._word(end - 1)[len(buf) % b:]
+        for j, i in enumerate(range(first, end)):
+            self.words[i].value = int.from_bytes(buf[j * b:(j + 1) * b], "little")
+
+    def dump(self, address: int, length: int) -> bytes:
+        b = self.beat
+        first, end = address // b, (address + length + b - 1) // b
+        raw = b"".join(self._word(i) for i in range(first, end))
+        off = address - first * b
+        return raw[off:off + length]
+
+
 @dataclass
 class Buffers:
     pts: int
@@ -79,14 +113,25 @@ class KmemPS:
     """Drive one kmem_top instance (``dut``) from Python, as the ARM PS would."""
 
     def __init__(self, dut, preset: str, ddr_size: int = 1 << 20, period_ns: int = 4):
+        """``dut`` is kmem_top (DDR = :class:`Ddr` behind cocotbext-axi's AxiSlave) or kmem_sys (DDR =
+        the Verilog ddr_model, reached through :class:`BackdoorDdr`; ``ddr_size`` is then its build's)."""
         self.dut = dut
         self.pr = spec.preset(preset)
         self.k_max = int(dut.K_MAX.value)
         self.beat = int(dut.DATA_WIDTH.value) // 8
-        Clock(dut.clk, period_ns, unit="ns").start(start_high=False)
-        self.ddr = Ddr(ddr_size)
-        self.axi = AxiSlave(AxiBus.from_prefix(dut, "m_axi"), dut.clk, dut.rst, target=self.ddr)
+        Clock(dut.clk, period_ns, unit="ns", impl="gpi").start(start_high=False)
+        self.period_ns = period_ns
         self.axil = AxiLiteMaster(AxiLiteBus.from_prefix(dut, "s_axil"), dut.clk, dut.rst)
+        models = [self.axil.read_if, self.axil.write_if]
+        if hasattr(dut, "m_axi_arvalid"):
+            self.ddr = Ddr(ddr_size)
+            self.axi = AxiSlave(AxiBus.from_prefix(dut, "m_axi"), dut.clk, dut.rst, target=self.ddr)
+            models += [self.axi.read_if, self.axi.write_if]
+        else:
+            self.ddr = BackdoorDdr(dut.ddr.mem, self.beat, int(dut.DDR_WORDS.value))
+            self.axi = None
+        for model in models:
+            model.log.setLevel(logging.WARNING)  # they log every burst at INFO
         self.bufs: Buffers | None = None
 
     # -------------------------------------------------------------- pauses (1 = pause)
@@ -142,8 +187,9 @@ class KmemPS:
         par = align_up(pts + n * self.pr.point_bytes + gap)
         stat = align_up(par + k * self.pr.param_bytes + gap)
         end = stat + self.pr.stats_block_bytes(k) + gap
-        if end > len(self.ddr.mem):
-            raise ValueError(f"DDR model of {len(self.ddr.mem)} bytes is too small for N={n}, K={k}")
+        size = self.ddr.size
+        if end > size:
+            raise ValueError(f"DDR model of {size} bytes is too small for N={n}, K={k}")
         self.bufs = Buffers(pts, par, stat)
         return self.bufs
 
@@ -191,12 +237,14 @@ class KmemPS:
             waited += every
 
     async def run_pass(self, z: np.ndarray, fp: fixed.FixedParams, alg: int, timeout_cycles: int | None = None,
-                       irq: bool = True) -> PassResult:
-        """Load points and parameters, program, start, wait; return status, CYCLES, DROPPED and the block."""
+                       irq: bool = True, load_points: bool = True) -> PassResult:
+        """Load points (unless already there) and parameters, program, start, wait; return status,
+        CYCLES, DROPPED and the statistics block."""
         n, k = z.shape[0], fp.k
         if self.bufs is None:
             self.place(n, k)
-        self.load_points(z)
+        if load_points:
+            self.load_points(z)
         self.load_params(fp)
         await self.program(n, k, fixed.g_shift(self.pr, fp) if alg == 0 else 0)
         resp = await self.start(alg, irq=irq)
@@ -206,8 +254,7 @@ class KmemPS:
         status = await (self.wait_done(timeout) if irq else self.poll_done(timeout))
         cycles = await self.read_reg("CYCLES")
         dropped = await self.read_reg("DROPPED")
-        ok = not status & (regmap.bit("STATUS", "ERR_CFG") | regmap.bit("STATUS", "ERR_RD")
-                           | regmap.bit("STATUS", "ERR_WR"))
+        ok = not status & ERR_MASK
         return PassResult(status, cycles, dropped, self.read_stats(k) if ok else None)
 
 
@@ -218,7 +265,3 @@ def model_stats(pr, z, fp, alg) -> fixed.Stats:
 def assert_stats_equal(got: fixed.Stats, want: fixed.Stats, what: str = "") -> None:
     bad = want.mismatches(got)
     assert not bad, f"{what}: statistics differ from the model: {bad[:6]}"
-
-
-def start_soon(coro):
-    return cocotb.start_soon(coro)

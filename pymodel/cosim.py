@@ -1,0 +1,157 @@
+"""Full-system co-simulation: whole frames of Algorithm 3 on the RTL (kmem_top), driven by the
+Python PS of tb/kmem_ps.py under Icarus or Verilator, every pass checked bit-exact against
+pymodel.fixed; and the frame-rate model built on the measured cycle counts.
+
+:func:`fit` is the ``--backend rtl`` of ``game fit``: same inputs and outputs as
+:func:`pymodel.fixed.fit` (it runs that very schedule, with the pass on the RTL), plus the
+hardware record (cycles per pass, the check, the wall-time split).
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import fixed, spec
+from .quant import Grid
+from .simenv import REPO, RTL, run_cocotb
+from .update import Params
+
+TB_DIR = REPO / "tb" / "kmem_top"
+HDL = REPO / "tb" / "hdl"
+TOP_SOURCES = ["kmem_top", "kmem_regs", "axi_rd_dma", "point_unpack", "param_load", "stat_writer", "kmem_core",
+               "calprob", "allocate_resp", "recip_unit", "collect_stat", "axis_fifo"]
+DATA_WIDTH = 128  # the ZCU102's HP ports
+# the cocotb runner makes every signal public (--public-flat-rw), which costs Verilator most of its
+# optimisations; the PS only needs the top level's ports and parameters (and the DDR model's array,
+# marked public in its source)
+VERILATOR_FAST = ["--no-public-flat-rw", "--public-depth", "1", "--public-params"]
+
+# ------------------------------------------------------------------ the PS between passes (model, not measured)
+# What a Cortex-A53 at 1.2 GHz does between two passes, per pass (docs/cosim.md states each figure):
+PS_US = {
+    "irq": 5.0,            # interrupt entry to the driver (Linux, UIO)
+    "stats_read": 4.0,     # (K+1)*64 B = 8.3 KB at K = 128 from non-cached DDR
+    "update_param": 13.0,  # UpdateParam: ~100 ns per component at K = 128
+    "params_write": 1.0,   # 1 KB parameter block
+    "registers": 2.0,      # ~10 AXI-Lite accesses at ~200 ns
+}
+PS_US_PER_PASS = sum(PS_US.values())
+# once per frame: Eq. 10 grid and quantisation of N points (NEON, ~10 ns per point)
+PS_NS_PER_POINT = 10.0
+CLOCK_MHZ = 250.0
+
+
+def default_k_max(k: int, sim: str) -> int:
+    """The build's K_MAX: the full 128 on Verilator; on Icarus (slow at K_MAX = 128) the next
+    power of two at or above K (at least 4)."""
+    if sim == "verilator":
+        return spec.k_max()
+    return max(4, 1 << (k - 1).bit_length())
+
+
+def ddr_words(n_max: int, k_max: int, preset: str, data_width: int) -> int:
+    """DDR model size (words) for the layout of KmemPS.place: points, parameters, statistics, gaps."""
+    pr = spec.preset(preset)
+    need = 0x1000 + n_max * pr.point_bytes + k_max * pr.param_bytes + pr.stats_block_bytes(k_max) + 4096
+    words = need // (data_width // 8) + 1
+    return 1 << (words - 1).bit_length()
+
+
+def build_parameters(preset: str, k_max: int, data_width: int = DATA_WIDTH, n: int | None = None) -> dict:
+    """kmem_sys parameters. The DDR model is sized for 2^17 points (enough for every frame here, one
+    build for all of them) or for n if larger."""
+    words = ddr_words(max(n or 0, 1 << 17), k_max, preset, data_width)
+    return {**spec.rtl_parameters("kmem_top", preset, k_max), "DATA_WIDTH": data_width, "DDR_WORDS": words}
+
+
+@dataclass
+class RtlFit(fixed.FixedFit):
+    hw: dict = field(default_factory=dict)
+
+
+def frame_time(cycles: list[int], n: int, clock_mhz: float = CLOCK_MHZ, ps_us_per_pass: float = PS_US_PER_PASS,
+               ps_ns_per_point: float = PS_NS_PER_POINT) -> dict:
+    """Frame time and fps from measured cycles per pass: the IP alone (the paper's figure) and with
+    the PS model between passes."""
+    ip_ms = sum(cycles) / (clock_mhz * 1e3)
+    ps_ms = len(cycles) * ps_us_per_pass / 1e3 + n * ps_ns_per_point / 1e6
+    return {
+        "clock_mhz": clock_mhz, "passes": len(cycles), "cycles_total": int(sum(cycles)),
+        "ms_per_pass_mean": ip_ms / max(len(cycles), 1), "ip_ms": ip_ms, "ip_fps": 1e3 / ip_ms if ip_ms else None,
+        "ps_model_ms": ps_ms, "system_ms": ip_ms + ps_ms, "system_fps": 1e3 / (ip_ms + ps_ms) if ip_ms else None,
+        "ps_us_per_pass": ps_us_per_pass, "ps_ns_per_point": ps_ns_per_point,
+    }
+
+
+def _follow(path: Path, progress, stop: threading.Event) -> None:
+    seen = 0
+    while not stop.is_set():
+        if path.exists():
+            lines = path.read_text().splitlines()
+            for _ in lines[seen:]:
+                progress()
+            seen = len(lines)
+        stop.wait(0.2)
+
+
+def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: int = 10, em_iters: int = 25,
+        tol: float | None = None, init: str = "interval", seed: int = 0, g_rule: str = "sigma1",
+        sim: str = "verilator", k_max: int | None = None, data_width: int = DATA_WIDTH, check: bool = True,
+        track_ll: bool = True, progress=None, work_dir: str | Path | None = None,
+        corrupt_pass: int | None = None) -> RtlFit:
+    """Algorithm 3 with every pass on the RTL. Raises AssertionError (with the pass, component and
+    field) if a pass differs from the bit-exact model, RuntimeError if the simulation fails.
+    ``corrupt_pass`` (tests of the checker only) flips one statistic the PS read back in that pass."""
+    pr = spec.preset(preset_name)
+    if pr.is_float:
+        raise ValueError("the float preset has no RTL")
+    k_max = k_max or default_k_max(k, sim)
+    if not 1 <= k <= k_max:
+        raise ValueError(f"K = {k} does not fit a K_MAX = {k_max} build")
+    x = np.asarray(points_m, np.float64)
+    with tempfile.TemporaryDirectory(prefix="game-cosim-", dir=work_dir) as tmp:
+        job = Path(tmp)
+        np.save(job / "points.npy", x)
+        (job / "job.json").write_text(json.dumps({
+            "k": k, "preset": pr.name, "km_iters": km_iters, "em_iters": em_iters, "tol": tol, "init": init,
+            "seed": seed, "g_rule": g_rule, "check": check, "track_ll": track_ll, "corrupt_pass": corrupt_pass}))
+        stop = threading.Event()
+        follower = None
+        if progress:
+            follower = threading.Thread(target=_follow, args=(job / "progress.txt", progress, stop), daemon=True)
+            follower.start()
+        t0 = time.perf_counter()
+        try:
+            run_cocotb(sim=sim, toplevel="kmem_sys", test_module="frame", test_dir=TB_DIR,
+                       parameters=build_parameters(pr.name, k_max, data_width, x.shape[0]),
+                       sources=[HDL / "kmem_sys.v", HDL / "ddr_model.v", *(RTL / f"{m}.v" for m in TOP_SOURCES)],
+                       testcase="run_frame",
+                       extra_env={"GAME_JOB": str(job)}, build_tag="frame-",
+                       verilator_args=VERILATOR_FAST)
+        except AssertionError as e:
+            done = (job / "progress.txt").read_text().splitlines() if (job / "progress.txt").exists() else []
+            why = (job / "error.txt").read_text() if (job / "error.txt").exists() else f"{e} (see the log above)"
+            raise RuntimeError(f"co-simulation failed after {len(done)} good pass(es): {why}") from None
+        finally:
+            stop.set()
+            if follower:
+                follower.join()
+        wall = time.perf_counter() - t0
+        out = json.loads((job / "result.json").read_text())
+        m = np.load(job / "map.npz")
+        params = Params(pi=m["pi"], mu=m["mu"], var=m["var"])
+    g = out["grid"]
+    res = RtlFit(params=params, grid=Grid(tuple(g["offset"]), g["fl"], g["bw"]))
+    res.algs, res.loglik, res.empty, res.dropped = out["algs"], out["loglik"], out["empty"], out["dropped"]
+    res.extra["z_saturated"] = out["z_saturated"]
+    out["wall_s"]["total_incl_build"] = wall
+    out["sim"] = sim
+    res.hw = out
+    return res

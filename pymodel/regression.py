@@ -1,0 +1,171 @@
+"""`make regression`: whole frames on the RTL over scenes x K x N x presets x seeds, each pass
+checked bit-exact against pymodel.fixed, the final map against the float reference.
+
+Verilator runs the large cases on a K_MAX = 128 build (one per preset), Icarus the small ones on
+small builds; two worker processes, each owning its builds, so no build folder is shared. Prints a
+summary table and writes out/regression.json and out/regression.md; exits 1 if any case fails.
+
+Tolerances against the float reference (same points, same schedule; docs/numerics.md section 10):
+final mean log-likelihood within 0.05 nat per point for Exp2 and 0.15 for Exp5; on the separated
+blobs (Exp2) also the parameters: means within 2 cm, weights within 0.01, variances within 5 %.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+LL_TOL = {"exp2": 0.05, "exp5": 0.15}
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    scene: str
+    n: int
+    k: int
+    preset: str
+    sim: str
+    seed: int = 0
+    km_iters: int = 10
+    em_iters: int = 25
+
+
+def cases(quick: bool = False) -> list[Case]:
+    from . import scenes
+
+    big = [
+        Case("room-90k-k128-exp5", "room", 90_000, 128, "exp5", "verilator"),
+        Case("room-90k-k64-exp5-s1", "room", 90_000, 64, "exp5", "verilator", seed=1),
+        Case("room-90k-k32-exp5-s2", "room", 90_000, 32, "exp5", "verilator", seed=2),
+        Case("room-90k-k8-exp5", "room", 90_000, 8, "exp5", "verilator"),
+        Case("room-90k-k128-exp2", "room", 90_000, 128, "exp2", "verilator"),
+        Case("room-40k-k32-exp2-s3", "room", 40_000, 32, "exp2", "verilator", seed=3),
+    ]
+    if scenes.shared_data_dir() is not None:
+        big += [
+            Case("bunny-k64-exp5", "bunny", 40_000, 64, "exp5", "verilator"),
+            Case("tum-fr3-30k-k128-exp5", "tum-fr3", 30_000, 128, "exp5", "verilator"),
+            Case("pcl-office-50k-k32-exp2", "pcl-office", 50_000, 32, "exp2", "verilator"),
+        ]
+    small = [
+        Case("room-3k-k8-exp5-icarus", "room", 3_000, 8, "exp5", "icarus"),
+        Case("room-3k-k8-exp2-icarus-s4", "room", 3_000, 8, "exp2", "icarus", seed=4),
+        Case("blobs-8k-k8-exp2-icarus", "blobs", 8_000, 8, "exp2", "icarus"),
+    ]
+    if quick:
+        return [Case("room-5k-k8-exp5", "room", 5_000, 8, "exp5", "verilator", km_iters=2, em_iters=2),
+                Case("room-2k-k4-exp2-icarus", "room", 2_000, 4, "exp2", "icarus", km_iters=2, em_iters=2)]
+    return big + small
+
+
+def points_of(c: Case) -> tuple[np.ndarray, object]:
+    from . import scenes
+
+    if c.scene == "blobs":
+        b = scenes.blobs(k=c.k, n=c.n, seed=c.seed, shuffle=False, equal=True)  # one initial mean per blob
+        return b.points, b
+    return scenes.load_scene(c.scene, n_target=c.n, seed=c.seed), None
+
+
+def run_case(c: Case) -> dict:
+    from . import cosim, float_ref
+
+    t0 = time.perf_counter()
+    pts, _ = points_of(c)
+    row = {**asdict(c), "n_points": int(pts.shape[0]), "ok": False}
+    try:
+        res = cosim.fit(pts, c.k, c.preset, c.km_iters, c.em_iters, sim=c.sim)
+    except (RuntimeError, AssertionError) as e:
+        row.update(error=str(e)[:500], wall_s=time.perf_counter() - t0)
+        return row
+    hw = res.hw
+    f = float_ref.fit(pts, c.k, c.km_iters, c.em_iters)
+    d_ll = res.loglik[-1] - f.loglik[-1]
+    row.update(passes=len(res.algs), cycles_per_pass=sorted(set(hw["cycles"])), mismatches=hw["mismatches"],
+               loglik_rtl=res.loglik[-1], loglik_float=f.loglik[-1], d_loglik=d_ll, ll_tol=LL_TOL[c.preset],
+               k_max=hw["k_max"], sim_wall_s=hw["wall_s"]["frame"])
+    ok = hw["mismatches"] == 0 and hw["checked"] and abs(d_ll) <= LL_TOL[c.preset]
+    if c.scene == "blobs":
+        of, ox = np.lexsort(f.params.mu.T), np.lexsort(res.params.mu.T)
+        dmu = float(np.abs(res.params.mu[ox] - f.params.mu[of]).max())
+        dpi = float(np.abs(res.params.pi[ox] - f.params.pi[of]).max())
+        dvar = float((np.abs(res.params.var[ox] - f.params.var[of]) / f.params.var[of]).max())
+        row.update(params={"d_mu_m": dmu, "d_pi": dpi, "d_var_rel": dvar})
+        ok = ok and dmu < 0.02 and dpi < 0.01 and dvar < 0.05
+    row.update(ok=bool(ok), wall_s=time.perf_counter() - t0)
+    return row
+
+
+def run_group(group: list[Case]) -> list[dict]:
+    out = []
+    for c in group:
+        r = run_case(c)
+        print(f"regression: {c.name}: {'ok' if r['ok'] else 'FAILED'} ({r['wall_s']:.0f} s)", flush=True)
+        out.append(r)
+    return out
+
+
+def table(rows: list[dict]) -> str:
+    lines = ["| case | sim | N | K | passes | cycles per pass | mismatches | LL rtl | LL float | ΔLL (tol) "
+             "| wall s | |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for r in rows:
+        if "error" in r:
+            lines.append(f"| {r['name']} | {r['sim']} | {r['n_points']} | {r['k']} | | | | | | | "
+                         f"{r['wall_s']:.0f} | **FAILED**: {r['error'][:80]} |")
+            continue
+        cyc = "/".join(f"{c:,}" for c in r["cycles_per_pass"])
+        extra = ""
+        if "params" in r:
+            p = r["params"]
+            extra = f" (μ {p['d_mu_m'] * 100:.2f} cm, π {p['d_pi']:.4f}, σ² {p['d_var_rel'] * 100:.1f} %)"
+        lines.append(f"| {r['name']} | {r['sim']} | {r['n_points']:,} | {r['k']} | {r['passes']} | {cyc} | "
+                     f"{r['mismatches']} | {r['loglik_rtl']:.4f} | {r['loglik_float']:.4f} | "
+                     f"{r['d_loglik']:+.4f} ({r['ll_tol']}) | {r['wall_s']:.0f} | "
+                     f"{'ok' if r['ok'] else '**FAILED**'}{extra} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    from .io import write_json
+
+    ap = argparse.ArgumentParser(prog="python -m pymodel.regression", description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="two small cases (a smoke test of the harness)")
+    ap.add_argument("--only", help="run only cases whose name contains this")
+    ap.add_argument("--out-dir", default="out")
+    a = ap.parse_args(argv)
+    todo = [c for c in cases(a.quick) if not a.only or a.only in c.name]
+    # two workers; each owns whole builds (simulator, preset), so no build folder is used twice at once
+    groups: dict[tuple, list[Case]] = {}
+    for c in todo:
+        groups.setdefault((c.sim, c.preset if c.sim == "verilator" else "small"), []).append(c)
+    halves: list[list[Case]] = [[], []]
+    for g in sorted(groups.values(), key=len, reverse=True):
+        min(halves, key=len).extend(g)
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=2) as ex:
+        rows = [r for part in ex.map(run_group, [h for h in halves if h]) for r in part]
+    order = {c.name: i for i, c in enumerate(todo)}
+    rows.sort(key=lambda r: order[r["name"]])
+    text = table(rows)
+    failed = [r["name"] for r in rows if not r["ok"]]
+    summary = (f"{len(rows)} cases, {len(failed)} failed, "
+               f"{sum(r.get('mismatches', 0) for r in rows)} mismatching words, {time.perf_counter() - t0:.0f} s")
+    print(text)
+    print(summary)
+    out = Path(a.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "regression.json", {"rows": rows, "summary": summary})
+    (out / "regression.md").write_text(text + "\n\n" + summary + "\n")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
