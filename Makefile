@@ -72,6 +72,7 @@ sim: setup
 
 lint: setup
 	@$(SIMENV) $(VPY) -m pymodel.simenv --lint rtl
+	@$(SIMENV) $(VPY) -m pymodel.simenv --lint-presets
 	@$(SIMENV) $(VPY) -m pymodel.simenv --lint tb/hdl
 	@$(SIMENV) $(VPY) -m pymodel.simenv --lint tests/toolchain
 	$(VENV)/bin/ruff check pymodel tests tb

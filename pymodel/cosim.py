@@ -10,6 +10,7 @@ hardware record (cycles per pass, the check, the wall-time split).
 from __future__ import annotations
 
 import json
+import os
 import tempfile
 import threading
 import time
@@ -133,7 +134,9 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
                        parameters=build_parameters(pr.name, k_max, data_width, x.shape[0]),
                        sources=[HDL / "kmem_sys.v", HDL / "ddr_model.v", *(RTL / f"{m}.v" for m in TOP_SOURCES)],
                        testcase="run_frame",
-                       extra_env={"GAME_JOB": str(job)}, build_tag="frame-",
+                       extra_env={"GAME_JOB": str(job), "COCOTB_LOG_LEVEL": os.environ.get("COCOTB_LOG_LEVEL",
+                                                                                             "WARNING")},
+                       build_tag="frame-",
                        verilator_args=VERILATOR_FAST)
         except AssertionError as e:
             done = (job / "progress.txt").read_text().splitlines() if (job / "progress.txt").exists() else []

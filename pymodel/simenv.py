@@ -106,12 +106,33 @@ def lint(folder: str) -> int:
     return rc
 
 
+def lint_presets(top: str = "kmem_top") -> int:
+    """verilator --lint-only -Wall of the whole IP with every fixed-point preset's parameters at the
+    spec's K_MAX (the defaults of the lint above are a small build; wide ones hit other limits)."""
+    from . import spec
+
+    env = sim_env()
+    rtl = Path(__file__).resolve().parent.parent / "rtl"
+    rc = 0
+    for name in spec.fixed_preset_names():
+        params = spec.rtl_parameters(top, name, spec.k_max())
+        gs = [f"-G{k}={v}" for k, v in params.items()]
+        cmd = ["verilator", "--lint-only", "-Wall", f"-I{rtl}", "-y", str(rtl), str(rtl / "lint.vlt"),
+               str(rtl / f"{top}.v"), "--top-module", top, *gs]
+        r = subprocess.run(cmd, env=env)
+        rc |= r.returncode
+    print(f"lint: {top} at K_MAX = {spec.k_max()} with {len(spec.fixed_preset_names())} presets, "
+          f"{'clean' if rc == 0 else 'FAILED'}")
+    return rc
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pymodel.simenv", description=__doc__.splitlines()[0])
     g = ap.add_mutually_exclusive_group(required=True)
     g.add_argument("--shell", action="store_true", help="print VAR=value words for a shell/make prefix")
     g.add_argument("--check", action="store_true", help="report the simulators; fail if unusable")
     g.add_argument("--lint", metavar="DIR", help="lint every module in DIR")
+    g.add_argument("--lint-presets", action="store_true", help="lint kmem_top with every preset at K_MAX")
     a = ap.parse_args(argv)
     if a.shell:
         env = sim_env()
@@ -120,6 +141,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if a.check:
         return check()
+    if a.lint_presets:
+        return lint_presets()
     return lint(a.lint)
 
 

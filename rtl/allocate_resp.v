@@ -147,7 +147,7 @@ generate
                 end
             end
         end
-        assign level[l+1] = {{(NODE_W*(KP-NODES)){1'b0}}, node_reg};
+        assign level[l+1] = (NODE_W*KP)'(node_reg);  // upper nodes unused (zero)
         always @(posedge clk) begin
             if (advance) begin
                 side_reg[l+1] <= side_reg[l];
