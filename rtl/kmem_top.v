@@ -217,6 +217,9 @@ wire param_done = state_reg == S_PARAM && !dma_err && !dma_busy && !pl_busy;
 wire dma_start = (go && cfg_ok) || param_done;
 wire [ADDR_WIDTH-1:0] dma_addr = state_reg == S_PARAM ? pts_addr[ADDR_WIDTH-1:0] : par_addr[ADDR_WIDTH-1:0];
 wire [LEN_WIDTH-1:0] dma_beats = state_reg == S_PARAM ? pts_beats : par_beats;
+// A read error cancels the pass before the writer starts. It cannot come later: the core presents
+// its statistics only after the last point, so after the last read response, and the error flag
+// is set on the response itself (more than LATENCY cycles earlier).
 wire dma_cancel = (state_reg == S_PARAM || state_reg == S_POINTS) && dma_err && !wr_started_reg;
 wire wr_start = state_reg == S_POINTS && !wr_started_reg && !dma_err && core_valid;
 wire dp_rst = rst || state_reg == S_ABORT;
