@@ -185,7 +185,6 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     if a.rescore:
         import json
-
         import re
 
         saved = json.loads(Path(a.rescore).read_text())
