@@ -218,7 +218,7 @@ class KmemPS:
     async def wait_done(self, timeout_cycles: int) -> int:
         """Wait for the interrupt (fails loudly after timeout_cycles), clear DONE, return STATUS."""
         if not int(self.dut.irq.value):
-            await with_timeout(RisingEdge(self.dut.irq), timeout_cycles * 4, "ns")
+            await with_timeout(RisingEdge(self.dut.irq), timeout_cycles * self.period_ns, "ns")
         status = await self.read_reg("STATUS")
         await self.write_regs(STATUS=regmap.bit("STATUS", "DONE"))
         return status
