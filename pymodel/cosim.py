@@ -21,13 +21,11 @@ import numpy as np
 
 from . import fixed, spec
 from .quant import Grid
-from .simenv import REPO, RTL, run_cocotb
+from .simenv import REPO, rtl_sources, run_cocotb
 from .update import Params
 
 TB_DIR = REPO / "tb" / "kmem_top"
 HDL = REPO / "tb" / "hdl"
-TOP_SOURCES = ["kmem_top", "kmem_regs", "axi_rd_dma", "point_unpack", "param_load", "stat_writer", "kmem_core",
-               "calprob", "allocate_resp", "recip_unit", "collect_stat", "axis_fifo"]
 DATA_WIDTH = 128  # the ZCU102's HP ports
 # the cocotb runner makes every signal public (--public-flat-rw), which costs Verilator most of its
 # optimisations; the PS only needs the top level's ports and parameters (and the DDR model's array,
@@ -132,7 +130,7 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
         try:
             run_cocotb(sim=sim, toplevel="kmem_sys", test_module="frame", test_dir=TB_DIR,
                        parameters=build_parameters(pr.name, k_max, data_width, x.shape[0]),
-                       sources=[HDL / "kmem_sys.v", HDL / "ddr_model.v", *(RTL / f"{m}.v" for m in TOP_SOURCES)],
+                       sources=[HDL / "kmem_sys.v", HDL / "ddr_model.v", *rtl_sources("kmem_top")],
                        testcase="run_frame",
                        extra_env={"GAME_JOB": str(job), "COCOTB_LOG_LEVEL": os.environ.get("COCOTB_LOG_LEVEL",
                                                                                              "WARNING")},

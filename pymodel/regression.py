@@ -7,9 +7,9 @@ summary table and writes out/regression.json and out/regression.md; exits 1 if a
 
 Tolerances against the float reference (same points, same schedule; docs/numerics.md section 10):
 final mean log-likelihood within 0.05 nat per point for Exp2 and 0.2 for Exp5 (the model measured
--0.06 to -0.15 on 90K-point rooms at K = 32..128, seed 1 at K = 64 being the -0.15), and 0.3 for
-Exp5 maps of K <= 8 (measured on the room with the model: -0.28 nat at 3K points, -0.10 at 6K, -0.21
-at 10K, -0.02 at 90K: so few components settle in different local optima on the 3 cm grid; the RTL
+-0.04 to -0.15 on 90K-point rooms at K = 32..128 in this regression, K = 64 seed 1 the -0.15), and 0.3 for
+Exp5 maps of K <= 8 (the regression's own room cases: -0.28 nat at 3K points, -0.02 at 90K: so few
+components settle in different local optima on the 3 cm grid; the RTL
 equals the model bit for bit, so this is the model's accuracy, not the RTL's); on the separated
 blobs (Exp2) also the parameters: means within 2 cm, weights within 0.01, variances within 5 %.
 Exp2 maps of K <= 8 get 0.1 (-0.07 measured at 3K points).

@@ -154,6 +154,16 @@ if __name__ == "__main__":
 REPO = Path(__file__).resolve().parent.parent
 RTL = REPO / "rtl"
 SIMS = ("icarus", "verilator")
+# the Verilog modules under each top that the testbenches, the co-simulation and make synth build
+_CORE = ["kmem_core", "calprob", "allocate_resp", "recip_unit", "collect_stat", "axis_fifo"]
+RTL_MODULES = {
+    "kmem_core": _CORE,
+    "kmem_top": ["kmem_top", "kmem_regs", "axi_rd_dma", "point_unpack", "param_load", "stat_writer", *_CORE],
+}
+
+
+def rtl_sources(top: str) -> list[Path]:
+    return [RTL / f"{m}.v" for m in RTL_MODULES[top]]
 
 
 def case_name(sim: str, parameters: dict) -> str:

@@ -353,3 +353,14 @@ def rtl_parameters(module: str, preset_name: str, k_max: int) -> dict:
     for name in RTL_MODULE_PARAMS[module]:
         out[name] = _RTL_DERIVED[name](module, p) if name in _RTL_DERIVED else getattr(p, _RTL_PARAM[name])
     return out
+
+
+# ------------------------------------------------------------------ RTL timing (rtl/kmem_core.v, docs/registers.md)
+def core_latency(k_max: int) -> int:
+    """kmem_core's pipeline latency: CalProb 8 + AllocateResp clog2(K_MAX) + 18."""
+    return 8 + (k_max - 1).bit_length() + 18
+
+
+def pass_cycle_bound(n: int, k: int, k_max: int) -> int:
+    """kmem_top, memory at full rate: a pass takes at most N + 9 K + LATENCY + 32 cycles."""
+    return n + 9 * k + core_latency(k_max) + 32

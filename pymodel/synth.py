@@ -13,11 +13,9 @@ from pathlib import Path
 
 from . import spec
 from .io import write_json
+from .simenv import RTL, RTL_MODULES
 
-RTL = Path(__file__).resolve().parent.parent / "rtl"
-CORE = ["kmem_core", "calprob", "allocate_resp", "recip_unit", "collect_stat", "axis_fifo"]
-TOP = ["kmem_top", "kmem_regs", "axi_rd_dma", "point_unpack", "param_load", "stat_writer", *CORE]
-SOURCES = {"kmem_core": CORE, "kmem_top": TOP}
+SOURCES = RTL_MODULES
 ZCU102 = {"LUT": 274_080, "FF": 548_160, "DSP": 2_520, "BRAM": 1_824}
 DEFAULT_SH_U = -4  # rtl/kmem_core.v and rtl/calprob.v
 PAPER_TABLE2 = {"LUT": 0.64, "FF": 0.08, "DSP": 0.20, "BRAM": 0.09}  # GAME at K = 128

@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from pymodel import cli, cosim, fixed, scenes
+from pymodel import cli, cosim, fixed, scenes, spec
 
 
 @pytest.fixture(scope="module")
@@ -29,8 +29,7 @@ def test_frame_on_rtl_equals_the_model(room_small, sim, preset, k):
     np.testing.assert_array_equal(res.params.var, want.params.var)
     np.testing.assert_array_equal(res.params.pi, want.params.pi)
     n = res.hw["n"]
-    lat = 8 + (k - 1).bit_length() + 18
-    assert all(c <= n + 9 * k + lat + 32 for c in res.hw["cycles"])  # docs/registers.md
+    assert all(c <= spec.pass_cycle_bound(n, k, k) for c in res.hw["cycles"])  # docs/registers.md
     assert all(c >= n for c in res.hw["cycles"])
 
 

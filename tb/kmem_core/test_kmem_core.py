@@ -4,7 +4,6 @@ throughput bound N - 1 + LATENCY + 2 + (K + 1) * 8 cycles."""
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 
@@ -103,7 +102,7 @@ async def run_test_scene_schedule_and_throughput(dut):
     pts = scenes.room(600, seed=1)
     res = fixed.fit(pts, k, pr.name, km_iters=2, em_iters=2, keep_stats=True, track_ll=False)
     z = Grid.fit(pts, pr.bw_z).quantize_points(pts)
-    latency = 8 + math.ceil(math.log2(k)) + 18 if k > 1 else 26
+    latency = spec.core_latency(k)
     for i, (alg, hw) in enumerate(zip(res.algs, res.params_hw, strict=True)):
         a = 1 if alg == "km" else 0
         await tb.load(hw, a, k)
@@ -121,15 +120,13 @@ async def run_test_scene_schedule_and_throughput(dut):
 
 
 CASES = [("exp5", 8), ("exp2", 4)]
-RTL = Path(__file__).resolve().parents[2] / "rtl"
-SOURCES = [RTL / f"{m}.v" for m in ("kmem_core", "calprob", "allocate_resp", "recip_unit", "collect_stat", "axis_fifo")]
 
 
 @pytest.mark.parametrize("preset,k_max", CASES, ids=lambda v: str(v))
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_kmem_core(sim, preset, k_max, monkeypatch):
-    from pymodel.simenv import run_cocotb
+    from pymodel.simenv import rtl_sources, run_cocotb
 
     monkeypatch.setenv("GAME_PRESET", preset)
     run_cocotb(sim=sim, toplevel="kmem_core", test_module="test_kmem_core", test_dir=HERE,
-               parameters=spec.rtl_parameters("kmem_core", preset, k_max), sources=SOURCES)
+               parameters=spec.rtl_parameters("kmem_core", preset, k_max), sources=rtl_sources("kmem_core"))

@@ -30,17 +30,6 @@ ERR_BITS = regmap.bit("STATUS", "ERR_CFG") | regmap.bit("STATUS", "ERR_RD") | re
 DONE = regmap.bit("STATUS", "DONE")
 
 
-def latency(k_max: int) -> int:
-    """Core pipeline latency (rtl/kmem_core.v): CalProb 8 + AllocateResp clog2(K_MAX) + 18."""
-    return 8 + (k_max - 1).bit_length() + 18
-
-
-def cycle_bound(n: int, k: int, k_max: int) -> int:
-    """docs/registers.md: N + 9 K + L with L = LATENCY + 32 (measured LATENCY + 28 here; the split is
-    stated there)."""
-    return n + 9 * k + latency(k_max) + 32
-
-
 class TB(KmemPS):
     def __init__(self, dut):
         super().__init__(dut, os.environ["GAME_PRESET"])
@@ -258,10 +247,10 @@ async def run_test_throughput(dut):
         t0 = cocotb.utils.get_sim_time("ns")
         await tb.start(alg)
         await RisingEdge(dut.irq)
-        edges = int(round((cocotb.utils.get_sim_time("ns") - t0) / 4))
+        edges = int(round((cocotb.utils.get_sim_time("ns") - t0) / tb.period_ns))
         cycles = await tb.read_reg("CYCLES")
         await tb.write_regs(STATUS=DONE)
-        bound = cycle_bound(n, k_max, k_max)
+        bound = spec.pass_cycle_bound(n, k_max, k_max)
         dut._log.info("alg=%d: N=%d K=%d: CYCLES=%d, START-to-irq %d edges, bound %d", alg, n, k_max, cycles,
                       edges, bound)
         assert cycles <= bound, f"CYCLES {cycles} > bound {bound}"
@@ -292,18 +281,14 @@ async def run_test_random(dut):
 
 
 CASES = [("exp5", 8, 128), ("exp2", 4, 128), ("exp5", 4, 256)]
-RTL = Path(__file__).resolve().parents[2] / "rtl"
-SOURCES = [RTL / f"{m}.v" for m in ("kmem_top", "kmem_regs", "axi_rd_dma", "point_unpack", "param_load",
-                                    "stat_writer", "kmem_core", "calprob", "allocate_resp", "recip_unit",
-                                    "collect_stat", "axis_fifo")]
 
 
 @pytest.mark.parametrize("preset,k_max,width", CASES, ids=lambda v: str(v))
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_kmem_top(sim, preset, k_max, width, monkeypatch):
-    from pymodel.simenv import run_cocotb
+    from pymodel.simenv import rtl_sources, run_cocotb
 
     monkeypatch.setenv("GAME_PRESET", preset)
     params = {**spec.rtl_parameters("kmem_top", preset, k_max), "DATA_WIDTH": width}
     run_cocotb(sim=sim, toplevel="kmem_top", test_module="test_kmem_top", test_dir=HERE, parameters=params,
-               sources=SOURCES)
+               sources=rtl_sources("kmem_top"))
