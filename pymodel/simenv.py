@@ -155,8 +155,12 @@ REPO = Path(__file__).resolve().parent.parent
 RTL = REPO / "rtl"
 SIMS = ("icarus", "verilator")
 # the Verilog modules under each top that the testbenches, the co-simulation and make synth build
-_CORE = ["kmem_core", "calprob", "allocate_resp", "recip_unit", "collect_stat", "axis_fifo"]
+_CALPROB = ["calprob", "calprob_pe", "phi_rom"]
+_COLLECT = ["collect_stat", "collect_stat_acc"]
+_CORE = ["kmem_core", *_CALPROB, "allocate_resp", "recip_unit", *_COLLECT, "axis_fifo"]
 RTL_MODULES = {
+    "calprob": _CALPROB,
+    "collect_stat": _COLLECT,
     "kmem_core": _CORE,
     "kmem_top": ["kmem_top", "kmem_regs", "axi_rd_dma", "point_unpack", "param_load", "stat_writer", *_CORE],
 }

@@ -21,7 +21,7 @@ DEFAULT_SH_U = -4  # rtl/kmem_core.v and rtl/calprob.v
 PAPER_TABLE2 = {"LUT": 0.64, "FF": 0.08, "DSP": 0.20, "BRAM": 0.09}  # GAME at K = 128
 
 
-def script(preset: str, k_max: int, top: str = "kmem_top", share: bool = False) -> str:
+def script(preset: str, k_max: int, top: str = "kmem_top", share: bool = False, flatten: bool = False) -> str:
     srcs = " ".join(str(RTL / f"{m}.v") for m in SOURCES[top])
     params = spec.rtl_parameters(top, preset, k_max)
     # Yosys 0.23's chparam cannot parse a negative value; the only negative one (SH_U = -4, a left
@@ -31,7 +31,9 @@ def script(preset: str, k_max: int, top: str = "kmem_top", share: bool = False) 
             raise ValueError(f"SH_U = {params['SH_U']}: Yosys cannot set negative parameters")
         del params["SH_U"]
     chp = " ".join(f"-set {k} {v}" for k, v in params.items())
-    synth = f"synth_xilinx -family xcup -top {top} -flatten"
+    # hierarchical by default: every module is synthesised once per parameter set, so the 128
+    # identical PEs and accumulator sets cost one synthesis each, and stat sums the hierarchy
+    synth = f"synth_xilinx -family xcup -top {top}" + (" -flatten" if flatten else "")
     if share:
         steps = [synth]
     else:
@@ -46,16 +48,21 @@ def script(preset: str, k_max: int, top: str = "kmem_top", share: bool = False) 
         f"chparam {chp} {top}",
         *steps,
         "check -assert",
-        "tee -o stat.txt stat",
-        # logic depth between registers: flip-flops, SRLs and RAMs are path ends (ltp -noff alone
+        f"tee -o stat.txt stat -top {top}",
+        # logic depth between registers: the longest chain of LUT, carry, wide-mux and DSP cells, in
+        # every module (flip-flops, SRLs, RAMs and submodule instances end a path; ltp -noff alone
         # only knows Yosys' internal flip-flop types, not FDRE & co.)
-        "tee -o ltp.txt ltp -noff * t:FD* %d t:SRL* %d t:RAM* %d",
+        "tee -o ltp.txt ltp -noff w:* t:LUT* t:INV t:CARRY* t:MUXF* t:DSP48E2",
     ]) + "\n"
 
 
 def parse_stat(text: str) -> dict:
+    # a hierarchical design: the totals over the hierarchy follow its "design hierarchy" heading
+    if "=== design hierarchy ===" in text:
+        text = text.split("=== design hierarchy ===", 1)[1]
     cells = {m.group(1): int(m.group(2)) for m in re.finditer(r"^\s+(\w+)\s+(\d+)\s*$", text, re.M)}
-    lut = sum(v for k, v in cells.items() if re.fullmatch(r"LUT[1-6]", k))
+    # INV cells are LUT1s to the place-and-route (where it cannot fold them into a neighbour)
+    lut = sum(v for k, v in cells.items() if re.fullmatch(r"LUT[1-6]|INV", k))
     ff = sum(v for k, v in cells.items() if re.fullmatch(r"FD[CPRSE]E?", k))
     bram = cells.get("RAMB36E2", 0) + 0.5 * cells.get("RAMB18E2", 0)
     lutram = sum(v for k, v in cells.items() if k.startswith("RAM") and not k.startswith("RAMB"))
@@ -69,11 +76,13 @@ def main(argv=None) -> int:
     ap.add_argument("--k", type=int, default=128)
     ap.add_argument("--top", default="kmem_top", choices=sorted(SOURCES))
     ap.add_argument("--share", action="store_true", help="run Yosys' SAT-based share pass (slow at large K)")
+    ap.add_argument("--flatten", action="store_true",
+                    help="flatten before synthesis (one netlist: cross-module optimisation, far slower at large K)")
     ap.add_argument("--out-dir", default="out/synth")
     a = ap.parse_args(argv)
-    out = Path(a.out_dir) / f"{a.top}-{a.preset}-k{a.k}"
+    out = Path(a.out_dir) / f"{a.top}-{a.preset}-k{a.k}{'-flat' if a.flatten else ''}"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "synth.ys").write_text(script(a.preset, a.k, a.top, a.share))
+    (out / "synth.ys").write_text(script(a.preset, a.k, a.top, a.share, a.flatten))
     t0 = time.perf_counter()
     r = subprocess.run(["yosys", "-q", "-l", "yosys.log", "synth.ys"], cwd=out)
     wall = time.perf_counter() - t0
@@ -86,16 +95,20 @@ def main(argv=None) -> int:
     if latches or re.search(r"^Latch inferred", log, re.M):
         print(f"synth: a latch was inferred ({latches or 'see yosys.log'})", file=sys.stderr)
         return 1
-    m = re.search(r"Longest topological path in \S+ \(length=(\d+)\)", (out / "ltp.txt").read_text())
-    st["ltp"] = int(m.group(1)) if m else None
+    paths = [(int(n), mod) for mod, n in
+             re.findall(r"Longest topological path in (\S+) \(length=(\d+)\)", (out / "ltp.txt").read_text())]
+    st["ltp"], st["ltp_module"] = max(paths) if paths else (None, None)
     st["wall_s"] = round(wall, 1)
-    print(f"Yosys synth_xilinx -family xcup, {a.top}, {a.preset}, K_MAX = {a.k} ({wall:.0f} s)")
+    mode = "flattened" if a.flatten else "hierarchical"
+    print(f"Yosys synth_xilinx -family xcup, {a.top} ({mode}), {a.preset}, K_MAX = {a.k} ({wall:.0f} s)")
     print("| resource | used | ZCU102 | share | paper (GAME, K=128) |")
     print("|---|---:|---:|---:|---:|")
     for key in ("LUT", "FF", "DSP", "BRAM"):
         print(f"| {key} | {st[key]:g} | {ZCU102[key]:,} | {st[key] / ZCU102[key]:.1%} | {PAPER_TABLE2[key]:.0%} |")
-    print(f"longest combinational path (ltp): {st['ltp']} cells; SRLs {st['SRL']}, LUT-RAM cells {st['LUTRAM_cells']}")
-    write_json(out / "synth.json", {"top": a.top, "preset": a.preset, "k_max": a.k, "share": a.share, **st})
+    print(f"longest combinational path (ltp): {st['ltp']} cells (in {st['ltp_module']}); SRLs {st['SRL']}, "
+          f"LUT-RAM cells {st['LUTRAM_cells']}")
+    write_json(out / "synth.json", {"top": a.top, "preset": a.preset, "k_max": a.k, "share": a.share,
+                                    "flatten": a.flatten, **st})
     return 0
 
 

@@ -6,20 +6,18 @@
  * CalProb (docs/numerics.md sections 3 and 5): K_MAX processing elements, one
  * point per clock.
  *
- * Per component k (a PE, gen_pe[k]), for the point z:
- *   d[j]  = z[j] - (mu[j] << SH_MU)
- *   EM:  u[j] = sat(rnd(|d[j]| * rstd[j], SH_U), 15 bits); phi[j] = PHI[u[j] >> SH_LUT]
- *        Phi = rnd(rnd(phi0 * phi1, 16) * phi2, 16); g = sat(rnd(A * Phi, g_shift), BW_G)
- *   Km:  D = sum_j d[j]^2 (exact)
- * and the output word k (BW_V bits) is g (alg = 0) or D (alg = 1).
- * A = sat(rnd(w * rstd0 * rstd1 * rstd2, SH_A), 32) is formed when the
- * parameters are written (param_wr_*), not per point. Parameters may be
- * written only while no point is in the pipeline (the core guarantees it).
- * Components k >= k_active produce words that AllocateResp ignores.
+ * PE k (gen_pe[k], rtl/calprob_pe.v) computes, for the point z, g_k (EM) or
+ * the exact squared distance D_k (K-means), and the output word k (BW_V
+ * bits) is that value. The 3 * K_MAX phi look-ups (three per PE) are served
+ * by ceil(3 * K_MAX / 2) dual-port ROMs (gen_phi_rom[r], rtl/phi_rom.v: one
+ * block RAM each), look-ups 2r and 2r + 1 on ROM r.
+ * A = sat(rnd(w * rstd0 * rstd1 * rstd2, SH_A), 32) is formed here when the
+ * parameters are written (param_wr_*), not per point, and stored in the PE.
+ * Parameters may be written only while no point is in the pipeline (the core
+ * guarantees it). Components k >= k_active produce words that AllocateResp
+ * ignores.
  * The pipeline advances when its output register is free (backpressure stalls
  * it, nothing is lost). tlast passes through.
- * The |d| product of stage 2 is shared: its second operand is rstd (EM) or |d|
- * (K-means), so each axis needs one multiplier for both modes.
  * Latency: 8 cycles (d; products; u and D; phi look-up; two Phi products; A*Phi;
  * g with its shift), from the input transfer to m_axis_tvalid.
  */
@@ -77,16 +75,14 @@ module calprob #
 
 localparam BW_V = BW_G > BW_DIST ? BW_G : BW_DIST;
 localparam KIW = K_MAX > 1 ? $clog2(K_MAX) : 1;
-localparam BW_D = BW_Z + 1;
-localparam BW_P = BW_D + BW_RSTD;  // |d| * rstd (|d| < 2^BW_Z + ...: BW_D bits unsigned suffice)
-// one product per axis serves both modes: EM |d| * rstd, K-means |d| * |d| = d^2
-localparam BW_MB = BW_RSTD > BW_D ? BW_RSTD : BW_D;
-localparam BW_M = BW_D + BW_MB;
 localparam BW_A = 32;
 localparam BW_AF = BW_PI + 3 * BW_RSTD;
+// the phi table's address and word width (rtl/phi_rom.v checks them against rtl/phi_lut.vh)
+localparam PHI_AW = 9;
+localparam PHI_BW = 16;
+localparam N_LOOKUP = 3 * K_MAX;
+localparam N_ROM = (N_LOOKUP + 1) / 2;
 localparam STAGES = 8;
-
-`include "phi_lut.vh"
 
 initial begin
     if (K_MAX < 1 || BW_MU > BW_Z) begin
@@ -121,83 +117,68 @@ wire [BW_AF:0] a_rnd = SH_A > 0 ? ({1'b0, a_full} + ((BW_AF+1)'(1) << (SH_A > 0 
 wire [BW_A-1:0] a_new = a_rnd > (BW_AF+1)'({BW_A{1'b1}}) ? {BW_A{1'b1}} : a_rnd[BW_A-1:0];
 
 // ---------------------------------------------------------------- processing elements
-genvar k, j;
+wire [N_LOOKUP*PHI_AW-1:0] phi_addr;
+wire [2*N_ROM*PHI_BW-1:0] phi_data;
+
+genvar k, r;
 generate
     for (k = 0; k < K_MAX; k = k + 1) begin : gen_pe
-        reg signed [BW_MU-1:0] mu_reg [0:2];
-        reg [BW_RSTD-1:0] rstd_reg [0:2];
-        reg [BW_A-1:0] a_reg;
+        calprob_pe #(
+            .BW_Z(BW_Z),
+            .BW_MU(BW_MU),
+            .BW_RSTD(BW_RSTD),
+            .BW_G(BW_G),
+            .BW_DIST(BW_DIST),
+            .BW_A(BW_A),
+            .SH_MU(SH_MU),
+            .SH_U(SH_U),
+            .SH_LUT(SH_LUT),
+            .PHI_AW(PHI_AW),
+            .PHI_BW(PHI_BW),
+            .BW_V(BW_V)
+        )
+        pe_inst (
+            .clk(clk),
+            .advance(advance),
+            .alg(alg),
+            .g_shift(g_shift),
+            .wr_en(param_wr_en && param_wr_k == KIW'(k)),
+            .wr_mu(param_wr_mu),
+            .wr_rstd(param_wr_rstd),
+            .wr_a(a_new),
+            .z(s_axis_tdata),
+            .phi_addr(phi_addr[3*k*PHI_AW +: 3*PHI_AW]),
+            .phi_data(phi_data[3*k*PHI_BW +: 3*PHI_BW]),
+            .out(m_axis_tdata[k*BW_V +: BW_V])
+        );
+    end
 
-        always @(posedge clk) begin
-            if (param_wr_en && param_wr_k == KIW'(k)) begin
-                mu_reg[0] <= param_wr_mu[0 +: BW_MU];
-                mu_reg[1] <= param_wr_mu[BW_MU +: BW_MU];
-                mu_reg[2] <= param_wr_mu[2*BW_MU +: BW_MU];
-                rstd_reg[0] <= param_wr_rstd[0 +: BW_RSTD];
-                rstd_reg[1] <= param_wr_rstd[BW_RSTD +: BW_RSTD];
-                rstd_reg[2] <= param_wr_rstd[2*BW_RSTD +: BW_RSTD];
-                a_reg <= a_new;
-            end
+    for (r = 0; r < N_ROM; r = r + 1) begin : gen_phi_rom
+        // with an odd number of look-ups the last ROM's second port reads entry 0, unused
+        wire [PHI_AW-1:0] addr_b;
+        if (2 * r + 1 < N_LOOKUP) begin : gen_pair
+            assign addr_b = phi_addr[(2*r+1)*PHI_AW +: PHI_AW];
+        end else begin : gen_single
+            assign addr_b = {PHI_AW{1'b0}};
         end
 
-        // stage 1: d
-        reg signed [BW_D-1:0] d1 [0:2];
-        // stage 2: |d| * rstd (EM) or |d| * |d| (K-means), one multiplier per axis
-        reg [BW_M-1:0] m2 [0:2];
-        // stage 3: u, D
-        reg [14:0] u3 [0:2];
-        reg [BW_DIST-1:0] dist3;
-        // stage 4: phi; stage 5: t = phi0 phi1; stage 6: Phi; stage 7: A Phi; stage 8: out
-        reg [15:0] phi4 [0:2];
-        reg [15:0] t5, phi2_5;
-        reg [15:0] big6;
-        reg [BW_A+15:0] gf7;
-        reg [BW_DIST-1:0] dist4, dist5, dist6, dist7;
-        reg [BW_V-1:0] out8;
-
-        for (j = 0; j < 3; j = j + 1) begin : gen_dim
-            wire signed [BW_Z-1:0] zj = s_axis_tdata[j*BW_Z +: BW_Z];
-            wire signed [BW_D-1:0] mu_g = BW_D'(mu_reg[j]) <<< SH_MU;
-            wire [BW_D-1:0] mag = d1[j][BW_D-1] ? BW_D'(-d1[j]) : BW_D'(d1[j]);
-            wire [BW_MB-1:0] m_b = alg ? BW_MB'(mag) : BW_MB'(rstd_reg[j]);
-            wire [BW_P-1:0] p2 = m2[j][BW_P-1:0];  // EM: < 2^BW_P
-            wire [BW_P+16:0] u_full = SH_U > 0 ? ({17'd0, p2} + ((BW_P+17)'(1) << (SH_U > 0 ? SH_U - 1 : 0))) >> SH_U
-                                               : {17'd0, p2} << (SH_U < 0 ? -SH_U : 0);
-            wire [14:0] idx_full = u3[j] >> SH_LUT;
-            always @(posedge clk) begin
-                if (advance) begin
-                    d1[j] <= BW_D'(zj) - mu_g;
-                    m2[j] <= BW_M'(mag) * BW_M'(m_b);
-                    u3[j] <= u_full > (BW_P+17)'(15'h7fff) ? 15'h7fff : u_full[14:0];
-                    phi4[j] <= idx_full < 15'd512 ? phi_lut(idx_full[8:0]) : 16'd0;
-                end
-            end
-        end
-
-        wire [31:0] t_full = phi4[0] * phi4[1];
-        wire [31:0] big_full = t5 * phi2_5;
-        wire [BW_A+15:0] g_prod = a_reg * big6;
-        wire [BW_A+16:0] g_rnd = ({1'b0, gf7} + ((BW_A+17)'(1) << g_shift >> 1)) >> g_shift;
-        wire [BW_G-1:0] g8 = g_rnd > (BW_A+17)'({BW_G{1'b1}}) ? {BW_G{1'b1}} : g_rnd[BW_G-1:0];
-
-        always @(posedge clk) begin
-            if (advance) begin
-                dist3 <= BW_DIST'(m2[0]) + BW_DIST'(m2[1]) + BW_DIST'(m2[2]);
-                dist4 <= dist3;
-                t5 <= 16'((t_full + 32'd32768) >> 16);
-                phi2_5 <= phi4[2];
-                dist5 <= dist4;
-                big6 <= 16'((big_full + 32'd32768) >> 16);
-                dist6 <= dist5;
-                gf7 <= g_prod;
-                dist7 <= dist6;
-                out8 <= alg ? BW_V'(dist7) : BW_V'(g8);
-            end
-        end
-
-        assign m_axis_tdata[k*BW_V +: BW_V] = out8;
+        phi_rom #(
+            .ADDR_WIDTH(PHI_AW),
+            .DATA_WIDTH(PHI_BW)
+        )
+        rom_inst (
+            .clk(clk),
+            .en(advance),
+            .addr_a(phi_addr[2*r*PHI_AW +: PHI_AW]),
+            .addr_b(addr_b),
+            .data_a(phi_data[2*r*PHI_BW +: PHI_BW]),
+            .data_b(phi_data[(2*r+1)*PHI_BW +: PHI_BW])
+        );
     end
 endgenerate
+
+// the last ROM's second port: unused when N_LOOKUP is odd (otherwise PE K_MAX-1's last look-up)
+wire [PHI_BW-1:0] phi_unused = phi_data[2*N_ROM*PHI_BW-1 -: PHI_BW];
 
 endmodule
 

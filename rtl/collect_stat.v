@@ -11,7 +11,8 @@
  *   eta_k    += r_k
  *   rho_k[j] += r_k * z[j]
  *   tau_k[j] += (r_k * z[j]^2) >> SH_TAU
- * The same in K-means and EM mode (K-means sends one-hot r = 2^BW_R - 1).
+ * (one collect_stat_acc per component, gen_acc[k]). The same in K-means and
+ * EM mode (K-means sends one-hot r = 2^BW_R - 1).
  * One point per clock when both streams are valid and the output is idle.
  *
  * After the point with tlast, the statistics block is streamed out as 64-bit
@@ -75,8 +76,6 @@ module collect_stat #
 
 localparam KW = $clog2(K_MAX + 1);
 localparam IW = KW + 4;  // word index over (K_MAX + 1) records of 8 words, one bit to spare
-localparam P_RHO = BW_R + BW_Z + 1;  // signed r * z
-localparam P_TAU = BW_R + 2 * BW_Z;  // unsigned r * z^2
 
 initial begin
     if (K_MAX < 1) begin
@@ -105,15 +104,15 @@ wire emit = readout_reg && out_free && (idx_reg <= last_idx);
 wire finish = m_valid_reg && m_axis_tready && m_last_reg;
 
 // ---------------------------------------------------------------- accumulators
-wire signed [BW_Z-1:0] z [0:2];
-wire [2*BW_Z-1:0] zsq [0:2];
+// z^2 once for all components
+wire [6*BW_Z-1:0] zsq;
 
 genvar j, k;
 generate
     for (j = 0; j < 3; j = j + 1) begin : gen_axis
-        assign z[j] = s_z_axis_tdata[j*BW_Z +: BW_Z];
-        wire signed [2*BW_Z-1:0] sq = z[j] * z[j];
-        assign zsq[j] = sq;  // >= 0
+        wire signed [BW_Z-1:0] zj = s_z_axis_tdata[j*BW_Z +: BW_Z];
+        wire signed [2*BW_Z-1:0] sq = zj * zj;
+        assign zsq[j*2*BW_Z +: 2*BW_Z] = sq;  // >= 0
     end
 endgenerate
 
@@ -121,44 +120,23 @@ wire [64*7-1:0] rec_words [0:K_MAX-1];
 
 generate
     for (k = 0; k < K_MAX; k = k + 1) begin : gen_acc
-        wire [BW_R-1:0] r = s_r_axis_tdata[k*BW_R +: BW_R];
-        wire active = k < k_active;
-        reg [ACC_ETA-1:0] eta_reg;
-        reg signed [ACC_RHO-1:0] rho_reg [0:2];
-        reg [ACC_TAU-1:0] tau_reg [0:2];
-
-        always @(posedge clk) begin
-            if (take && active) begin
-                eta_reg <= eta_reg + ACC_ETA'(r);
-            end
-            if (finish || rst) begin
-                eta_reg <= {ACC_ETA{1'b0}};
-            end
-        end
-
-        for (j = 0; j < 3; j = j + 1) begin : gen_dim
-            wire signed [P_RHO-1:0] rz = $signed({1'b0, r}) * z[j];
-            wire [P_TAU-1:0] rzz = (P_TAU'(r) * P_TAU'(zsq[j])) >> SH_TAU;
-
-            always @(posedge clk) begin
-                if (take && active) begin
-                    rho_reg[j] <= rho_reg[j] + ACC_RHO'(rz);
-                    tau_reg[j] <= tau_reg[j] + ACC_TAU'(rzz);
-                end
-                if (finish || rst) begin
-                    rho_reg[j] <= {ACC_RHO{1'b0}};
-                    tau_reg[j] <= {ACC_TAU{1'b0}};
-                end
-            end
-        end
-
-        assign rec_words[k] = {
-            {{(64-ACC_TAU){1'b0}}, tau_reg[2]}, {{(64-ACC_TAU){1'b0}}, tau_reg[1]},
-            {{(64-ACC_TAU){1'b0}}, tau_reg[0]},
-            {{(64-ACC_RHO){rho_reg[2][ACC_RHO-1]}}, rho_reg[2]},
-            {{(64-ACC_RHO){rho_reg[1][ACC_RHO-1]}}, rho_reg[1]},
-            {{(64-ACC_RHO){rho_reg[0][ACC_RHO-1]}}, rho_reg[0]},
-            {{(64-ACC_ETA){1'b0}}, eta_reg}};
+        collect_stat_acc #(
+            .BW_Z(BW_Z),
+            .BW_R(BW_R),
+            .SH_TAU(SH_TAU),
+            .ACC_ETA(ACC_ETA),
+            .ACC_RHO(ACC_RHO),
+            .ACC_TAU(ACC_TAU)
+        )
+        acc_inst (
+            .clk(clk),
+            .en(take && k < k_active),
+            .clear(finish || rst),
+            .r(s_r_axis_tdata[k*BW_R +: BW_R]),
+            .z(s_z_axis_tdata),
+            .zsq(zsq),
+            .rec(rec_words[k])
+        );
     end
 endgenerate
 

@@ -114,8 +114,8 @@ CASES = [("exp5", 4), ("exp2", 2), ("exp4", 3), ("exp3", 1)]
 @pytest.mark.parametrize("preset,k_max", CASES, ids=lambda v: str(v))
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_calprob(sim, preset, k_max, monkeypatch):
-    from pymodel.simenv import run_cocotb
+    from pymodel.simenv import rtl_sources, run_cocotb
 
     monkeypatch.setenv("GAME_PRESET", preset)
     run_cocotb(sim=sim, toplevel="calprob", test_module="test_calprob", test_dir=HERE,
-               parameters=spec.rtl_parameters("calprob", preset, k_max))
+               parameters=spec.rtl_parameters("calprob", preset, k_max), sources=rtl_sources("calprob"))

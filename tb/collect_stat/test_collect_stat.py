@@ -137,8 +137,9 @@ CASES = [("exp5", 4), ("exp2", 3), ("exp5", 1)]
 @pytest.mark.parametrize("preset,k_max", CASES, ids=lambda v: str(v))
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_collect_stat(sim, preset, k_max, monkeypatch):
-    from pymodel.simenv import run_cocotb
+    from pymodel.simenv import rtl_sources, run_cocotb
 
     monkeypatch.setenv("GAME_PRESET", preset)
     run_cocotb(sim=sim, toplevel="collect_stat", test_module="test_collect_stat", test_dir=HERE,
-               parameters=spec.rtl_parameters("collect_stat", preset, k_max))
+               parameters=spec.rtl_parameters("collect_stat", preset, k_max),
+               sources=rtl_sources("collect_stat"))

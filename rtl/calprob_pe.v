@@ -1,0 +1,169 @@
+`resetall
+`timescale 1ns / 1ps
+`default_nettype none
+
+/*
+ * One processing element of CalProb (docs/numerics.md sections 3 and 5): the
+ * value of one component for one point per clock, in 8 pipeline stages.
+ *
+ * For the point z:
+ *   d[j]  = z[j] - (mu[j] << SH_MU)
+ *   EM:  u[j] = sat(rnd(|d[j]| * rstd[j], SH_U), 15 bits); phi[j] = PHI[u[j] >> SH_LUT]
+ *        Phi = rnd(rnd(phi0 * phi1, 16) * phi2, 16); g = sat(rnd(A * Phi, g_shift), BW_G)
+ *   Km:  D = sum_j d[j]^2 (exact)
+ * and the output word (BW_V bits) is g (alg = 0) or D (alg = 1).
+ * The |d| product of stage 2 is shared: its second operand is rstd (EM) or |d|
+ * (K-means), so each axis needs one multiplier for both modes.
+ *
+ * The phi table is outside the PE (rtl/phi_rom.v, shared by two look-ups):
+ * phi_addr is the stage-3 index, clamped to the last entry, which reads 0 like
+ * every index beyond the table (pymodel/spec.py checks it); phi_data is the
+ * ROM's output register, read with the same enable, so it is stage 4.
+ * Stages: d; products; u and D; phi look-up (the ROM); t = phi0 phi1; Phi;
+ * A * Phi; g with its shift, or D. Every stage moves on `advance` (CalProb's
+ * pipeline control); the PE has no valid bits of its own.
+ * The parameters (mu, rstd and the amplitude A = w rstd0 rstd1 rstd2, formed
+ * by CalProb) are written on wr_en.
+ */
+module calprob_pe #
+(
+    parameter BW_Z = 8,
+    parameter BW_MU = 8,
+    parameter BW_RSTD = 8,
+    parameter BW_G = 16,
+    parameter BW_DIST = 20,
+    parameter BW_A = 32,
+    // mu LSB = 2^SH_MU grid units
+    parameter SH_MU = 0,
+    // u = rnd(|d| * rstd, SH_U); negative: shift left
+    parameter SH_U = -4,
+    // LUT index = u >> SH_LUT
+    parameter SH_LUT = 5,
+    // phi table: address and word width (rtl/phi_rom.v checks them against the table)
+    parameter PHI_AW = 9,
+    parameter PHI_BW = 16,
+    // output word width: max(BW_G, BW_DIST)
+    parameter BW_V = BW_G > BW_DIST ? BW_G : BW_DIST
+)
+(
+    input  wire                    clk,
+    input  wire                    advance,
+
+    // 0: EM, 1: K-means; and the g shift of this pass
+    input  wire                    alg,
+    input  wire [5:0]              g_shift,
+
+    // parameter write
+    input  wire                    wr_en,
+    input  wire [3*BW_MU-1:0]      wr_mu,
+    input  wire [3*BW_RSTD-1:0]    wr_rstd,
+    input  wire [BW_A-1:0]         wr_a,
+
+    // the point entering stage 1
+    input  wire [3*BW_Z-1:0]       z,
+
+    // phi look-ups of the three axes
+    output wire [3*PHI_AW-1:0]     phi_addr,
+    input  wire [3*PHI_BW-1:0]     phi_data,
+
+    // stage 8: g or D
+    output wire [BW_V-1:0]         out
+);
+
+localparam BW_D = BW_Z + 1;
+localparam BW_P = BW_D + BW_RSTD;  // |d| * rstd (|d| < 2^BW_Z + ...: BW_D bits unsigned suffice)
+// one product per axis serves both modes: EM |d| * rstd, K-means |d| * |d| = d^2
+localparam BW_MB = BW_RSTD > BW_D ? BW_RSTD : BW_D;
+localparam BW_M = BW_D + BW_MB;
+localparam BW_UI = 15;  // u, saturated
+localparam [BW_UI-1:0] U_MAX = {BW_UI{1'b1}};
+localparam [BW_UI-1:0] IDX_LAST = BW_UI'(2**PHI_AW - 1);
+
+initial begin
+    if (BW_MU > BW_Z || BW_UI - SH_LUT < PHI_AW) begin
+        $error("bad parameters (instance %m)");
+        $finish;
+    end
+end
+
+reg signed [BW_MU-1:0] mu_reg [0:2];
+reg [BW_RSTD-1:0] rstd_reg [0:2];
+reg [BW_A-1:0] a_reg;
+
+always @(posedge clk) begin
+    if (wr_en) begin
+        mu_reg[0] <= wr_mu[0 +: BW_MU];
+        mu_reg[1] <= wr_mu[BW_MU +: BW_MU];
+        mu_reg[2] <= wr_mu[2*BW_MU +: BW_MU];
+        rstd_reg[0] <= wr_rstd[0 +: BW_RSTD];
+        rstd_reg[1] <= wr_rstd[BW_RSTD +: BW_RSTD];
+        rstd_reg[2] <= wr_rstd[2*BW_RSTD +: BW_RSTD];
+        a_reg <= wr_a;
+    end
+end
+
+// stage 1: d
+reg signed [BW_D-1:0] d1 [0:2];
+// stage 2: |d| * rstd (EM) or |d| * |d| (K-means), one multiplier per axis
+reg [BW_M-1:0] m2 [0:2];
+// stage 3: u, D
+reg [BW_UI-1:0] u3 [0:2];
+reg [BW_DIST-1:0] dist3;
+// stage 4: phi (the ROM registers); stage 5: t = phi0 phi1; stage 6: Phi; stage 7: A Phi; stage 8: out
+wire [PHI_BW-1:0] phi4 [0:2];
+reg [PHI_BW-1:0] t5, phi2_5;
+reg [PHI_BW-1:0] big6;
+reg [BW_A+PHI_BW-1:0] gf7;
+reg [BW_DIST-1:0] dist4, dist5, dist6, dist7;
+reg [BW_V-1:0] out8;
+
+genvar j;
+generate
+    for (j = 0; j < 3; j = j + 1) begin : gen_dim
+        wire signed [BW_Z-1:0] zj = z[j*BW_Z +: BW_Z];
+        wire signed [BW_D-1:0] mu_g = BW_D'(mu_reg[j]) <<< SH_MU;
+        wire [BW_D-1:0] mag = d1[j][BW_D-1] ? BW_D'(-d1[j]) : BW_D'(d1[j]);
+        wire [BW_MB-1:0] m_b = alg ? BW_MB'(mag) : BW_MB'(rstd_reg[j]);
+        wire [BW_P-1:0] p2 = m2[j][BW_P-1:0];  // EM: < 2^BW_P
+        wire [BW_P+16:0] u_full = SH_U > 0 ? ({17'd0, p2} + ((BW_P+17)'(1) << (SH_U > 0 ? SH_U - 1 : 0))) >> SH_U
+                                           : {17'd0, p2} << (SH_U < 0 ? -SH_U : 0);
+        wire [BW_UI-1:0] idx_full = u3[j] >> SH_LUT;
+        assign phi_addr[j*PHI_AW +: PHI_AW] = PHI_AW'(idx_full > IDX_LAST ? IDX_LAST : idx_full);
+        assign phi4[j] = phi_data[j*PHI_BW +: PHI_BW];
+        always @(posedge clk) begin
+            if (advance) begin
+                d1[j] <= BW_D'(zj) - mu_g;
+                m2[j] <= BW_M'(mag) * BW_M'(m_b);
+                u3[j] <= u_full > (BW_P+17)'(U_MAX) ? U_MAX : u_full[BW_UI-1:0];
+            end
+        end
+    end
+endgenerate
+
+wire [2*PHI_BW-1:0] t_full = phi4[0] * phi4[1];
+wire [2*PHI_BW-1:0] big_full = t5 * phi2_5;
+wire [BW_A+PHI_BW-1:0] g_prod = a_reg * big6;
+wire [BW_A+PHI_BW:0] g_rnd = ({1'b0, gf7} + ((BW_A+PHI_BW+1)'(1) << g_shift >> 1)) >> g_shift;
+wire [BW_G-1:0] g8 = g_rnd > (BW_A+PHI_BW+1)'({BW_G{1'b1}}) ? {BW_G{1'b1}} : g_rnd[BW_G-1:0];
+localparam [2*PHI_BW-1:0] PHI_HALF = (2*PHI_BW)'(1) << (PHI_BW - 1);
+
+always @(posedge clk) begin
+    if (advance) begin
+        dist3 <= BW_DIST'(m2[0]) + BW_DIST'(m2[1]) + BW_DIST'(m2[2]);
+        dist4 <= dist3;
+        t5 <= PHI_BW'((t_full + PHI_HALF) >> PHI_BW);
+        phi2_5 <= phi4[2];
+        dist5 <= dist4;
+        big6 <= PHI_BW'((big_full + PHI_HALF) >> PHI_BW);
+        dist6 <= dist5;
+        gf7 <= g_prod;
+        dist7 <= dist6;
+        out8 <= alg ? BW_V'(dist7) : BW_V'(g8);
+    end
+end
+
+assign out = out8;
+
+endmodule
+
+`resetall

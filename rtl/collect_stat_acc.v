@@ -1,0 +1,83 @@
+`resetall
+`timescale 1ns / 1ps
+`default_nettype none
+
+/*
+ * The accumulators of one component in CollectStat (docs/numerics.md
+ * section 6): on an edge with en high
+ *   eta    += r
+ *   rho[j] += r * z[j]
+ *   tau[j] += (r * zsq[j]) >> SH_TAU      (zsq[j] = z[j]^2, formed once in CollectStat)
+ * and all of them are cleared on an edge with clear high (clear wins).
+ * rec is the component's record without its padding word, in DDR order
+ * (eta, rho_x, rho_y, rho_z, tau_x, tau_y, tau_z; 64 bits each, rho
+ * sign-extended), straight from the registers.
+ */
+module collect_stat_acc #
+(
+    parameter BW_Z = 8,
+    parameter BW_R = 8,
+    parameter SH_TAU = 0,
+    parameter ACC_ETA = 28,
+    parameter ACC_RHO = 36,
+    parameter ACC_TAU = 42
+)
+(
+    input  wire                 clk,
+    input  wire                 en,
+    input  wire                 clear,
+
+    input  wire [BW_R-1:0]      r,
+    input  wire [3*BW_Z-1:0]    z,
+    input  wire [6*BW_Z-1:0]    zsq,
+
+    output wire [7*64-1:0]      rec
+);
+
+localparam P_RHO = BW_R + BW_Z + 1;  // signed r * z
+localparam P_TAU = BW_R + 2 * BW_Z;  // unsigned r * z^2
+
+reg [ACC_ETA-1:0] eta_reg;
+reg signed [ACC_RHO-1:0] rho_reg [0:2];
+reg [ACC_TAU-1:0] tau_reg [0:2];
+
+always @(posedge clk) begin
+    if (en) begin
+        eta_reg <= eta_reg + ACC_ETA'(r);
+    end
+    if (clear) begin
+        eta_reg <= {ACC_ETA{1'b0}};
+    end
+end
+
+genvar j;
+generate
+    for (j = 0; j < 3; j = j + 1) begin : gen_dim
+        wire signed [BW_Z-1:0] zj = z[j*BW_Z +: BW_Z];
+        wire signed [P_RHO-1:0] rz = $signed({1'b0, r}) * zj;
+        wire [P_TAU-1:0] rzz = (P_TAU'(r) * P_TAU'(zsq[j*2*BW_Z +: 2*BW_Z])) >> SH_TAU;
+
+        always @(posedge clk) begin
+            if (en) begin
+                rho_reg[j] <= rho_reg[j] + ACC_RHO'(rz);
+                tau_reg[j] <= tau_reg[j] + ACC_TAU'(rzz);
+            end
+            if (clear) begin
+                rho_reg[j] <= {ACC_RHO{1'b0}};
+                tau_reg[j] <= {ACC_TAU{1'b0}};
+            end
+        end
+    end
+endgenerate
+
+assign rec = {
+    {{(64-ACC_TAU){1'b0}}, tau_reg[2]}, {{(64-ACC_TAU){1'b0}}, tau_reg[1]},
+    {{(64-ACC_TAU){1'b0}}, tau_reg[0]},
+    {{(64-ACC_RHO){rho_reg[2][ACC_RHO-1]}}, rho_reg[2]},
+    {{(64-ACC_RHO){rho_reg[1][ACC_RHO-1]}}, rho_reg[1]},
+    {{(64-ACC_RHO){rho_reg[0][ACC_RHO-1]}}, rho_reg[0]},
+    {{(64-ACC_ETA){1'b0}}, eta_reg}};
+
+endmodule
+
+`resetall

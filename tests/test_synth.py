@@ -1,0 +1,47 @@
+"""make synth's Yosys flow on a small core: it completes, finds no latch, maps every phi look-up to
+block RAM (two per RAMB18, the sharing of rtl/calprob.v) and reads the hierarchy's totals."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+
+import pytest
+
+from pymodel import synth
+
+pytestmark = pytest.mark.skipif(shutil.which("yosys") is None, reason="yosys is installed by make setup")
+
+
+@pytest.mark.parametrize("k_max", [3])
+def test_core_synthesis(tmp_path, k_max):
+    assert synth.main(["--top", "kmem_core", "--k", str(k_max), "--out-dir", str(tmp_path)]) == 0
+    st = json.loads((tmp_path / f"kmem_core-exp5-k{k_max}" / "synth.json").read_text())
+    cells = st["cells"]
+    # 3 look-ups per PE, two per dual-port ROM; the core has no other memory large enough for a BRAM
+    assert cells.get("RAMB18E2", 0) == math.ceil(3 * k_max / 2)
+    assert cells.get("RAMB36E2", 0) == 0
+    # the per-PE products stay in DSPs at any K (a multiplier lost to a typo would show here)
+    assert st["DSP"] >= 10 * k_max
+    assert st["LUT"] > 0 and st["FF"] > 0 and st["ltp"] > 0
+
+
+def test_stat_of_a_hierarchy_counts_instances():
+    text = """
+=== m ===
+   Number of cells:                  3
+     LUT2                            3
+
+=== design hierarchy ===
+
+   top                               1
+     m                               4
+
+   Number of cells:                 14
+     LUT2                           12
+     FDRE                            1
+     INV                             1
+"""
+    st = synth.parse_stat(text)
+    assert (st["LUT"], st["FF"]) == (13, 1)
