@@ -392,7 +392,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--markdown", action="store_true", help="derived-format table (default)")
     g.add_argument("--verilog", metavar="PRESET", help="Verilog localparams of a preset")
     g.add_argument("--phi-hex", metavar="PRESET", help="$readmemh image of the phi LUT")
-    g.add_argument("--phi-vh", action="store_true", help="the phi LUT as a ROM image for rtl/phi_rom.v (rtl/phi_lut.vh)")
+    g.add_argument("--phi-vh", action="store_true", help="the phi ROM contents (rtl/phi_lut.vh)")
     g.add_argument("--regs-vh", action="store_true", help="register map localparams (rtl/kmem_regs.vh)")
     g.add_argument("--regs-md", action="store_true", help="register map table (docs/registers.md)")
     g.add_argument("--json", metavar="PRESET", help="all fields of a preset as JSON")
