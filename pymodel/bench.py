@@ -61,7 +61,8 @@ def _cosim(pts, k, km, em, repeats, rows) -> dict:
     for _ in range(repeats):
         res = cosim.fit(pts, k, "exp5", km, em, sim="verilator", k_max=128, track_ll=False)
         runs.append(res.hw)
-    walls = [r["wall_s"]["frame"] for r in runs]
+    # the frame as its caller waits for it: the simulated frame, then the host's check of what is left
+    walls = [r["wall_s"]["frame"] + r["wall_s"]["check_after_sim"] for r in runs]
     med = statistics.median(walls)
     r = runs[walls.index(sorted(walls)[len(walls) // 2])]
     w = r["wall_s"]
@@ -71,7 +72,8 @@ def _cosim(pts, k, km, em, repeats, rows) -> dict:
     out = {"median_frame_s": med, "runs_s": walls, "first_build_and_warmup_s": build_s, "cycles_total": cycles,
            "split_s": {"hardware_passes": w["hw_passes"], "of_which_simulator_alone": sim_only,
                        "of_which_python_ps_and_registers": w["hw_passes"] - sim_only,
-                       "ps_between_passes": w["ps_other"], "model_check_overlapped": w["model_check_overlapped"]},
+                       "ps_between_passes": w["ps_other"], "model_check_in_host": w["model_check_host"],
+                       "check_after_simulation": w["check_after_sim"]},
            "sim_cycles_per_s_python_idle": idle_rate, "sim_cycles_per_s_in_frame": cycles / w["hw_passes"],
            "ratio_vs_fixed_model": med / rows["fixed_exp5"]["median_s"],
            "ratio_vs_sklearn": med / rows["sklearn"]["median_s"]}

@@ -100,13 +100,65 @@ def _follow(path: Path, progress, stop: threading.Event) -> None:
         stop.wait(0.2)
 
 
+class PassChecker(threading.Thread):
+    """The bit-exact check of a co-simulated frame, in the host process: follows the pass records
+    tb/kmem_top/frame.py writes to job/passes and compares each with pymodel.fixed.run_pass integer
+    for integer while the simulator runs on. The first mismatch is kept (with pass, component and
+    field) and written to job/abort.txt, which stops the frame at its next pass."""
+
+    def __init__(self, job: Path, pr: spec.Preset):
+        super().__init__(daemon=True)
+        self.job, self.pr = job, pr
+        self.done = threading.Event()  # the simulation has ended: check what is left, then stop
+        self.checked = 0
+        self.mismatches = 0
+        self.error: str | None = None
+        self.t_check = 0.0
+        self.z = None
+
+    def _check(self, i: int, f: Path) -> None:
+        r = np.load(f)
+        if self.z is None:
+            self.z = np.load(self.job / "z.npy")
+        g_frac = int(r["g_frac"])
+        hw = fixed.FixedParams(mu=r["mu"], rstd=r["rstd"], w=r["w"], g_frac=None if g_frac < 0 else g_frac)
+        got = fixed.Stats(eta=r["eta"], rho=r["rho"], tau=r["tau"], dropped=int(r["dropped"]), points=int(r["points"]))
+        alg = str(r["alg"])
+        t0 = time.perf_counter()
+        want = fixed.run_pass(self.pr, self.z, hw, alg)
+        self.t_check += time.perf_counter() - t0
+        self.checked += 1
+        bad = want.mismatches(got)
+        if bad:
+            self.mismatches += len(bad)
+            if self.error is None:
+                more = f" and {len(bad) - 1} more" if len(bad) > 1 else ""
+                self.error = (f"pass {i} ({alg}): RTL statistics differ from the model (model vs RTL) at "
+                              f"{bad[0]}{more}")
+                (self.job / "abort.txt").write_text(f"stopped by the host's check: {self.error}")
+
+    def run(self) -> None:
+        i = 0
+        while True:
+            f = self.job / "passes" / f"{i:04d}.npz"
+            if f.exists():
+                self._check(i, f)
+                i += 1
+            elif self.done.is_set():
+                if not f.exists():
+                    return
+            else:
+                self.done.wait(0.05)
+
+
 def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: int = 10, em_iters: int = 25,
         tol: float | None = None, init: str = "interval", seed: int = 0, g_rule: str = "sigma1",
         sim: str = "verilator", k_max: int | None = None, data_width: int = DATA_WIDTH, check: bool = True,
         track_ll: bool = True, progress=None, work_dir: str | Path | None = None,
         corrupt_pass: int | None = None) -> RtlFit:
-    """Algorithm 3 with every pass on the RTL. Raises AssertionError (with the pass, component and
-    field) if a pass differs from the bit-exact model, RuntimeError if the simulation fails.
+    """Algorithm 3 with every pass on the RTL. Raises RuntimeError if the simulation fails or a pass
+    differs from the bit-exact model (the message names the pass, component and field; the check
+    runs in this process while the simulator runs, see :class:`PassChecker`).
     ``corrupt_pass`` (tests of the checker only) flips one statistic the PS read back in that pass."""
     pr = spec.preset(preset_name)
     if pr.is_float:
@@ -126,6 +178,9 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
         if progress:
             follower = threading.Thread(target=_follow, args=(job / "progress.txt", progress, stop), daemon=True)
             follower.start()
+        checker = PassChecker(job, pr)
+        if check:
+            checker.start()
         t0 = time.perf_counter()
         try:
             run_cocotb(sim=sim, toplevel="kmem_sys", test_module="frame", test_dir=TB_DIR,
@@ -137,13 +192,24 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
                        build_tag="frame-",
                        verilator_args=VERILATOR_FAST)
         except AssertionError as e:
+            if check:
+                checker.done.set()
+                checker.join()
+            if checker.error:
+                raise RuntimeError(f"co-simulation: {checker.error}") from None
             done = (job / "progress.txt").read_text().splitlines() if (job / "progress.txt").exists() else []
             why = (job / "error.txt").read_text() if (job / "error.txt").exists() else f"{e} (see the log above)"
-            raise RuntimeError(f"co-simulation failed after {len(done)} good pass(es): {why}") from None
+            raise RuntimeError(f"co-simulation failed after {len(done)} pass(es): {why}") from None
         finally:
             stop.set()
             if follower:
                 follower.join()
+        t_sim = time.perf_counter() - t0
+        if check:
+            checker.done.set()
+            checker.join()
+            if checker.error:
+                raise RuntimeError(f"co-simulation: {checker.error}")
         wall = time.perf_counter() - t0
         out = json.loads((job / "result.json").read_text())
         m = np.load(job / "map.npz")
@@ -152,7 +218,12 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
     res = RtlFit(params=params, grid=Grid(tuple(g["offset"]), g["fl"], g["bw"]))
     res.algs, res.loglik, res.empty, res.dropped = out["algs"], out["loglik"], out["empty"], out["dropped"]
     res.extra["z_saturated"] = out["z_saturated"]
-    out["wall_s"]["total_incl_build"] = wall
+    out["checked"] = check
+    out["mismatches"] = checker.mismatches
+    out["checked_passes"] = checker.checked
+    if check and checker.checked != len(out["cycles"]):
+        raise RuntimeError(f"co-simulation: {checker.checked} of {len(out['cycles'])} passes checked")
+    out["wall_s"].update(total_incl_build=wall, model_check_host=checker.t_check, check_after_sim=wall - t_sim)
     out["sim"] = sim
     res.hw = out
     return res

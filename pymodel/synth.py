@@ -26,7 +26,7 @@ def script(preset: str, k_max: int, top: str = "kmem_top", share: bool = False, 
     params = spec.rtl_parameters(top, preset, k_max)
     # Yosys 0.23's chparam cannot parse a negative value; the only negative one (SH_U = -4, a left
     # shift, Exp3 and Exp5) is the RTL default, so it is left to the default
-    if params["SH_U"] < 0:
+    if params.get("SH_U", 0) < 0:
         if params["SH_U"] != DEFAULT_SH_U:
             raise ValueError(f"SH_U = {params['SH_U']}: Yosys cannot set negative parameters")
         del params["SH_U"]

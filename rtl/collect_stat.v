@@ -76,6 +76,8 @@ module collect_stat #
 
 localparam KW = $clog2(K_MAX + 1);
 localparam IW = KW + 4;  // word index over (K_MAX + 1) records of 8 words, one bit to spare
+localparam KIW = K_MAX > 1 ? $clog2(K_MAX) : 1;  // record select of the readout mux
+localparam REC_BITS = ACC_ETA + 3 * ACC_RHO + 3 * ACC_TAU;
 
 initial begin
     if (K_MAX < 1) begin
@@ -116,7 +118,8 @@ generate
     end
 endgenerate
 
-wire [64*7-1:0] rec_words [0:K_MAX-1];
+// the records, padded with zeros to 2^KIW so that the readout mux is a plain index
+wire [REC_BITS-1:0] rec_bits [0:(1<<KIW)-1];
 
 generate
     for (k = 0; k < K_MAX; k = k + 1) begin : gen_acc
@@ -126,7 +129,8 @@ generate
             .SH_TAU(SH_TAU),
             .ACC_ETA(ACC_ETA),
             .ACC_RHO(ACC_RHO),
-            .ACC_TAU(ACC_TAU)
+            .ACC_TAU(ACC_TAU),
+            .REC_BITS(REC_BITS)
         )
         acc_inst (
             .clk(clk),
@@ -135,27 +139,41 @@ generate
             .r(s_r_axis_tdata[k*BW_R +: BW_R]),
             .z(s_z_axis_tdata),
             .zsq(zsq),
-            .rec(rec_words[k])
+            .rec(rec_bits[k])
         );
+    end
+    for (k = K_MAX; k < (1 << KIW); k = k + 1) begin : gen_pad
+        assign rec_bits[k] = {REC_BITS{1'b0}};
     end
 endgenerate
 
 // ---------------------------------------------------------------- readout mux
+// One record is selected by index (a balanced K_MAX:1 multiplexer over the REC_BITS real bits of
+// the records, not a priority chain over 64-bit words), then one of its fields is widened to the
+// 64-bit word. rec = k_active is the trailer; there rec_i may alias a record, which is ignored.
 wire [KW-1:0] rec = idx_reg[IW-2:3];
+wire [KIW-1:0] rec_i = rec[KIW-1:0];
 wire [2:0] field = idx_reg[2:0];
+wire [REC_BITS-1:0] sel = rec_bits[rec_i];
 reg [63:0] word;
-integer n;
 
 always @* begin
-    word = 64'd0;
-    for (n = 0; n < K_MAX; n = n + 1) begin
-        if (rec == n[KW-1:0] && rec != k_active && field != 3'd7) begin
-            word = rec_words[n][field*64 +: 64];
-        end
-    end
+    case (field)
+        3'd0: word = {{(64-ACC_ETA){1'b0}}, sel[0 +: ACC_ETA]};
+        3'd1: word = {{(64-ACC_RHO){sel[ACC_ETA+ACC_RHO-1]}}, sel[ACC_ETA +: ACC_RHO]};
+        3'd2: word = {{(64-ACC_RHO){sel[ACC_ETA+2*ACC_RHO-1]}}, sel[ACC_ETA+ACC_RHO +: ACC_RHO]};
+        3'd3: word = {{(64-ACC_RHO){sel[ACC_ETA+3*ACC_RHO-1]}}, sel[ACC_ETA+2*ACC_RHO +: ACC_RHO]};
+        3'd4: word = {{(64-ACC_TAU){1'b0}}, sel[ACC_ETA+3*ACC_RHO +: ACC_TAU]};
+        3'd5: word = {{(64-ACC_TAU){1'b0}}, sel[ACC_ETA+3*ACC_RHO+ACC_TAU +: ACC_TAU]};
+        3'd6: word = {{(64-ACC_TAU){1'b0}}, sel[ACC_ETA+3*ACC_RHO+2*ACC_TAU +: ACC_TAU]};
+        default: word = 64'd0;
+    endcase
     if (rec == k_active) begin
-        if (field == 3'd0) word = {{(64-CNT_WIDTH){1'b0}}, dropped_reg};
-        if (field == 3'd1) word = {{(64-CNT_WIDTH){1'b0}}, points_reg};
+        case (field)
+            3'd0: word = {{(64-CNT_WIDTH){1'b0}}, dropped_reg};
+            3'd1: word = {{(64-CNT_WIDTH){1'b0}}, points_reg};
+            default: word = 64'd0;
+        endcase
     end
 end
 

@@ -9,9 +9,10 @@
  *   rho[j] += r * z[j]
  *   tau[j] += (r * zsq[j]) >> SH_TAU      (zsq[j] = z[j]^2, formed once in CollectStat)
  * and all of them are cleared on an edge with clear high (clear wins).
- * rec is the component's record without its padding word, in DDR order
- * (eta, rho_x, rho_y, rho_z, tau_x, tau_y, tau_z; 64 bits each, rho
- * sign-extended), straight from the registers.
+ * rec holds the accumulators packed without padding, {tau_z, tau_y, tau_x,
+ * rho_z, rho_y, rho_x, eta} (REC_BITS = ACC_ETA + 3 ACC_RHO + 3 ACC_TAU bits),
+ * straight from the registers; CollectStat selects a record and widens its
+ * fields to the 64-bit words of the statistics block.
  */
 module collect_stat_acc #
 (
@@ -20,7 +21,9 @@ module collect_stat_acc #
     parameter SH_TAU = 0,
     parameter ACC_ETA = 28,
     parameter ACC_RHO = 36,
-    parameter ACC_TAU = 42
+    parameter ACC_TAU = 42,
+    // record width (derived; CollectStat passes the same expression)
+    parameter REC_BITS = ACC_ETA + 3 * ACC_RHO + 3 * ACC_TAU
 )
 (
     input  wire                 clk,
@@ -31,7 +34,7 @@ module collect_stat_acc #
     input  wire [3*BW_Z-1:0]    z,
     input  wire [6*BW_Z-1:0]    zsq,
 
-    output wire [7*64-1:0]      rec
+    output wire [REC_BITS-1:0]  rec
 );
 
 localparam P_RHO = BW_R + BW_Z + 1;  // signed r * z
@@ -70,13 +73,7 @@ generate
     end
 endgenerate
 
-assign rec = {
-    {{(64-ACC_TAU){1'b0}}, tau_reg[2]}, {{(64-ACC_TAU){1'b0}}, tau_reg[1]},
-    {{(64-ACC_TAU){1'b0}}, tau_reg[0]},
-    {{(64-ACC_RHO){rho_reg[2][ACC_RHO-1]}}, rho_reg[2]},
-    {{(64-ACC_RHO){rho_reg[1][ACC_RHO-1]}}, rho_reg[1]},
-    {{(64-ACC_RHO){rho_reg[0][ACC_RHO-1]}}, rho_reg[0]},
-    {{(64-ACC_ETA){1'b0}}, eta_reg}};
+assign rec = {tau_reg[2], tau_reg[1], tau_reg[0], rho_reg[2], rho_reg[1], rho_reg[0], eta_reg};
 
 endmodule
 

@@ -3,10 +3,14 @@
 The schedule and every PS step are pymodel.fixed.fit's (grid, quantisation, equal-interval
 initial means, UpdateParam, the per-pass G_SHIFT, the convergence stop); only the pass itself is
 the hardware's: points written to DDR once, then per pass the parameter block, the registers,
-START, the interrupt, CYCLES and the statistics block. After every pass the block is compared
-with pymodel.fixed.run_pass integer for integer; a mismatch fails the run with the pass number,
-component and field. Driven by pymodel.cosim through $GAME_JOB (a folder with job.json and
-points.npy); writes result.json and map.npz there, and one line per pass to progress.txt.
+START, the interrupt, CYCLES and the statistics block. Driven by pymodel.cosim through $GAME_JOB
+(a folder with job.json and points.npy); writes result.json and map.npz there, and one line per
+pass to progress.txt.
+The bit-exact check runs in the host process (pymodel.cosim), not here, so that the model's
+numpy work does not share this process (and its GIL) with the simulator: with the check on,
+every pass's inputs and statistics go to passes/NNNN.npz (the quantised points once, to z.npy),
+and the host compares them with pymodel.fixed.run_pass while the simulator runs on. If the host
+finds a mismatch it writes abort.txt, and the next pass stops the frame.
 The DUT is kmem_sys (tb/hdl): kmem_top on a Verilog DDR model, so no AXI beat runs Python.
 """
 
@@ -15,7 +19,6 @@ from __future__ import annotations
 import json
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import cocotb
@@ -28,46 +31,37 @@ from pymodel import fixed, spec
 
 
 class HardwarePasses:
-    """pass_fn for pymodel.fixed.fit: one pass on the RTL, checked against the model."""
+    """pass_fn for pymodel.fixed.fit: one pass on the RTL; its record for the host's check."""
 
-    def __init__(self, ps: KmemPS, pr, check: bool, progress: Path | None, corrupt_pass: int | None = None):
-        self.ps, self.pr, self.check = ps, pr, check
+    def __init__(self, ps: KmemPS, job_dir: Path, check: bool, corrupt_pass: int | None = None):
+        self.ps, self.job_dir, self.check = ps, job_dir, check
         self.corrupt_pass = corrupt_pass  # tests of the checker: flip one statistic of this pass
-        self.progress = progress
+        self.progress = job_dir / "progress.txt"
+        self.passes = job_dir / "passes"
+        self.passes.mkdir(exist_ok=True)
         self.loaded = None
         self.cycles: list[int] = []
         self.t_hw = 0.0  # wall time of the hardware passes (simulator + AXI models + register traffic)
-        self.t_check = 0.0  # the bit-exact model's passes
-        self.mismatches = 0
-        # the model's pass runs in a thread while the simulator runs the next pass (numpy releases the
-        # GIL in its large operations); a mismatch is raised one pass later, naming its own pass
-        self.pool = ThreadPoolExecutor(max_workers=1)
-        self.pending = None
 
-    def _check(self, i: int, alg: str, z, hw, got: fixed.Stats) -> None:
-        t1 = time.perf_counter()
-        want = fixed.run_pass(self.pr, z, hw, alg)
-        self.t_check += time.perf_counter() - t1
-        bad = want.mismatches(got)
-        if bad:
-            self.mismatches += len(bad)
-            more = f" and {len(bad) - 1} more" if len(bad) > 1 else ""
-            raise AssertionError(f"pass {i} ({alg}): RTL statistics differ from the model "
-                                 f"(model vs RTL) at {bad[0]}{more}")
-
-    def finish(self) -> None:
-        """Wait for the last pass's check (raises its mismatch)."""
-        if self.pending is not None:
-            p, self.pending = self.pending, None
-            p.result()
+    def _record(self, i: int, alg: str, hw: fixed.FixedParams, st: fixed.Stats) -> None:
+        tmp = self.passes / f".{i:04d}.npz"
+        with tmp.open("wb") as f:
+            np.savez(f, alg=alg, mu=hw.mu, rstd=hw.rstd, w=hw.w, g_frac=-1 if hw.g_frac is None else hw.g_frac,
+                     eta=st.eta, rho=st.rho, tau=st.tau, dropped=st.dropped, points=st.points)
+        tmp.rename(self.passes / f"{i:04d}.npz")  # the host sees whole files only
 
     async def run(self, z: np.ndarray, hw: fixed.FixedParams, alg: str) -> fixed.Stats:
         ps, i = self.ps, len(self.cycles)
+        abort = self.job_dir / "abort.txt"
+        if abort.exists():
+            raise AssertionError(abort.read_text())
         t0 = time.perf_counter()
         if self.loaded is not z:
             ps.place(z.shape[0], hw.k)
             ps.load_points(z)
             self.loaded = z
+            if self.check:  # fixed.fit quantises the points once per frame
+                np.save(self.job_dir / "z.npy", np.asarray(z, np.int64))
         a = 1 if alg == "km" else 0
         res = await ps.run_pass(z, hw, a, load_points=False)
         if res.status & ERR_MASK:
@@ -77,11 +71,9 @@ class HardwarePasses:
         if i == self.corrupt_pass:
             res.stats.tau[hw.k - 1, 2] ^= 1
         if self.check:
-            self.finish()
-            self.pending = self.pool.submit(self._check, i, alg, z, hw, res.stats)
-        if self.progress:
-            with self.progress.open("a") as f:
-                f.write(f"{i} {alg} {res.cycles}\n")
+            self._record(i, alg, hw, res.stats)
+        with self.progress.open("a") as f:
+            f.write(f"{i} {alg} {res.cycles}\n")
         return res.stats
 
 
@@ -94,13 +86,12 @@ async def run_frame(dut):
     n, k = pts.shape[0], int(job["k"])
     ps = KmemPS(dut, pr.name)
     await ps.reset()
-    hwp = HardwarePasses(ps, pr, bool(job["check"]), job_dir / "progress.txt", job.get("corrupt_pass"))
+    hwp = HardwarePasses(ps, job_dir, bool(job["check"]), job.get("corrupt_pass"))
     t0 = time.perf_counter()
     try:
         res = await bridge(fixed.fit)(pts, k, pr.name, int(job["km_iters"]), int(job["em_iters"]),
                                       tol=job["tol"], init=job["init"], seed=int(job["seed"]),
                                       g_rule=job["g_rule"], track_ll=bool(job["track_ll"]), pass_fn=resume(hwp.run))
-        hwp.finish()
     except Exception as e:
         (job_dir / "error.txt").write_text(f"{type(e).__name__}: {e}")
         raise
@@ -114,10 +105,9 @@ async def run_frame(dut):
     out = {
         "n": n, "k": k, "preset": pr.name, "k_max": ps.k_max, "data_width": ps.beat * 8,
         "algs": res.algs, "loglik": res.loglik, "empty": res.empty, "dropped": res.dropped,
-        "cycles": hwp.cycles, "checked": bool(job["check"]), "mismatches": hwp.mismatches,
+        "cycles": hwp.cycles,
         "grid": {"offset": list(g.offset), "fl": g.fl, "bw": g.bw}, "z_saturated": res.extra["z_saturated"],
-        "wall_s": {"frame": wall, "hw_passes": hwp.t_hw, "model_check_overlapped": hwp.t_check,
-                   "ps_other": wall - hwp.t_hw,
+        "wall_s": {"frame": wall, "hw_passes": hwp.t_hw, "ps_other": wall - hwp.t_hw,
                    "idle_sim_cycles": idle_cycles, "idle_sim_s": t_idle},
     }
     np.savez(job_dir / "map.npz", pi=res.params.pi, mu=res.params.mu, var=res.params.var)
