@@ -48,6 +48,8 @@ def script(preset: str, k_max: int, top: str = "kmem_top", share: bool = False, 
         f"chparam {chp} {top}",
         *steps,
         "check -assert",
+        # a top with parameters can come out of synthesis as $paramod$...: give it its name back
+        f"rename -top {top}",
         f"tee -o stat.txt stat -top {top}",
         # logic depth between registers: the longest chain of LUT, carry, wide-mux and DSP cells, in
         # every module (flip-flops, SRLs, RAMs and submodule instances end a path; ltp -noff alone

@@ -148,13 +148,32 @@ generate
 endgenerate
 
 // ---------------------------------------------------------------- readout mux
-// One record is selected by index (a balanced K_MAX:1 multiplexer over the REC_BITS real bits of
-// the records, not a priority chain over 64-bit words), then one of its fields is widened to the
-// 64-bit word. rec = k_active is the trailer; there rec_i may alias a record, which is ignored.
+// One record is selected (a balanced tree of 2:1 multiplexers over the REC_BITS real bits of the
+// records: KIW levels, not a priority chain over 64-bit words, and written as a tree so that no
+// tool turns an indexed read into a wide shifter), then one of its fields is widened to the
+// 64-bit word.
+// rec = k_active is the trailer; there rec_i may alias a record, which is ignored.
 wire [KW-1:0] rec = idx_reg[IW-2:3];
 wire [KIW-1:0] rec_i = rec[KIW-1:0];
 wire [2:0] field = idx_reg[2:0];
-wire [REC_BITS-1:0] sel = rec_bits[rec_i];
+
+// level lv pairs the candidates 2q and 2q + 1 (which differ in bit lv of rec_i), in place
+reg [REC_BITS-1:0] cand [0:(1<<KIW)-1];
+reg [REC_BITS-1:0] sel;
+integer lv, q;
+
+always @* begin
+    for (q = 0; q < (1 << KIW); q = q + 1) begin
+        cand[q] = rec_bits[q];
+    end
+    for (lv = 0; lv < KIW; lv = lv + 1) begin
+        for (q = 0; q < ((1 << KIW) >> (lv + 1)); q = q + 1) begin
+            cand[q] = rec_i[lv] ? cand[2*q+1] : cand[2*q];
+        end
+    end
+    sel = cand[0];
+end
+
 reg [63:0] word;
 
 always @* begin
