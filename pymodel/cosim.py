@@ -142,11 +142,15 @@ class PassChecker(threading.Thread):
         while True:
             f = self.job / "passes" / f"{i:04d}.npz"
             if f.exists():
-                self._check(i, f)
-                i += 1
-            elif self.done.is_set():
-                if not f.exists():
+                try:
+                    self._check(i, f)
+                except Exception as e:  # a broken record must fail the frame, not just end this thread
+                    self.error = f"pass {i}: the check could not run: {type(e).__name__}: {e}"
+                    (self.job / "abort.txt").write_text(f"stopped by the host's check: {self.error}")
                     return
+                i += 1
+            elif self.done.is_set() and not f.exists():  # (a record may land between the two looks)
+                return
             else:
                 self.done.wait(0.05)
 
