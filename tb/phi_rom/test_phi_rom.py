@@ -1,0 +1,73 @@
+"""phi_rom: every entry of the table on both ports equals pymodel.spec.phi_lut, one read per clock
+with one cycle of latency; with en low the outputs hold; random addresses and enables, seed
+logged."""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import cocotb
+import pytest
+from cocotb.clock import Clock
+from cocotb.triggers import FallingEdge, ReadOnly, RisingEdge
+
+from pymodel import spec
+
+HERE = Path(__file__).resolve().parent
+
+
+class TB:
+    def __init__(self, dut):
+        self.dut = dut
+        self.size = 1 << int(dut.ADDR_WIDTH.value)
+        self.lut = [int(v) for v in spec.phi_lut()]
+        Clock(dut.clk, 4, unit="ns").start()
+        dut.en.value = 0
+        dut.addr_a.value = 0
+        dut.addr_b.value = 0
+
+    async def cycle(self, a: int, b: int, en: bool) -> tuple[int, int]:
+        """Drive the ports between edges, return the outputs after the next rising edge."""
+        await FallingEdge(self.dut.clk)
+        self.dut.addr_a.value = a
+        self.dut.addr_b.value = b
+        self.dut.en.value = int(en)
+        await RisingEdge(self.dut.clk)
+        await ReadOnly()
+        return int(self.dut.data_a.value), int(self.dut.data_b.value)
+
+
+@cocotb.test()
+async def run_test_every_entry_both_ports(dut):
+    tb = TB(dut)
+    assert tb.size == len(tb.lut)
+    # port a counts up while port b counts down, one read per clock
+    for i in range(tb.size):
+        got = await tb.cycle(i, tb.size - 1 - i, True)
+        assert got == (tb.lut[i], tb.lut[tb.size - 1 - i]), f"entry {i}: {got}"
+    assert tb.lut[-1] == 0  # the entry CalProb clamps larger indices to
+
+
+@cocotb.test()
+async def run_test_enable_holds_and_random_reads(dut):
+    tb = TB(dut)
+    rng = random.Random(cocotb.RANDOM_SEED)
+    dut._log.info("seed %d", cocotb.RANDOM_SEED)
+    held = await tb.cycle(3, 200, True)
+    assert held == (tb.lut[3], tb.lut[200])
+    for _ in range(20):  # en low: new addresses, old data
+        assert await tb.cycle(rng.randrange(tb.size), rng.randrange(tb.size), False) == held
+    for _ in range(500):
+        a, b, en = rng.randrange(tb.size), rng.randrange(tb.size), rng.random() < 0.7
+        got = await tb.cycle(a, b, en)
+        if en:
+            held = (tb.lut[a], tb.lut[b])
+        assert got == held, f"a={a} b={b} en={en}: {got}"
+
+
+@pytest.mark.parametrize("sim", ["icarus", "verilator"])
+def test_phi_rom(sim):
+    from pymodel.simenv import run_cocotb
+
+    run_cocotb(sim=sim, toplevel="phi_rom", test_module="test_phi_rom", test_dir=HERE)
