@@ -53,6 +53,11 @@ def validate_fit(args, n_points: int) -> None:
         raise InputError(f"K = {args.k} exceeds the number of points N = {n_points}")
     if args.km_iters + args.em_iters == 0:
         raise InputError("nothing to do: --km-iters and --em-iters are both 0")
+    if args.var_floor is not None:
+        if not (args.var_floor > 0 and np.isfinite(args.var_floor)):
+            raise InputError(f"--var-floor must be a positive variance in m^2, got {args.var_floor}")
+        if args.backend == "rtl":
+            raise InputError("--var-floor applies to the float and fixed backends (the RTL's PS uses the default)")
     pr = spec.preset(args.preset)
     if args.backend in ("fixed", "rtl") and pr.is_float:
         raise InputError(f"preset {pr.name} is the float preset; use --backend float")
@@ -69,12 +74,13 @@ def cmd_fit(args) -> int:
     pts = load_input(args)
     validate_fit(args, pts.shape[0])
     total = args.km_iters + args.em_iters
+    var_floor = float_ref.REG_COVAR if args.var_floor is None else args.var_floor
     bar = tqdm(total=total, desc=f"{args.backend} K={args.k} N={pts.shape[0]}", unit="pass",
                disable=args.quiet or None)
     t0 = time.perf_counter()
     if args.backend == "float":
         res = float_ref.fit(pts, args.k, args.km_iters, args.em_iters, tol=args.tol, init=args.init,
-                            seed=args.seed, progress=bar.update)
+                            seed=args.seed, progress=bar.update, reg=var_floor)
         preset_name = "exp1"
         extra = {}
     else:
@@ -91,7 +97,7 @@ def cmd_fit(args) -> int:
                 return 1
         else:
             res = fixed.fit(pts, args.k, args.preset, args.km_iters, args.em_iters, tol=args.tol,
-                            init=args.init, seed=args.seed, progress=bar.update)
+                            init=args.init, seed=args.seed, progress=bar.update, reg=var_floor)
         preset_name = spec.preset(args.preset).name
         g = res.grid
         extra = {"grid": {"offset_m": list(g.offset), "fl_z": g.fl, "bw_z": g.bw, "lsb_m": g.lsb_m},
@@ -113,6 +119,7 @@ def cmd_fit(args) -> int:
         "dropped_points": res.dropped,
         "empty_components": res.empty,
         "live_components": int((res.params.pi > 0).sum()),
+        "var_floor_m2": var_floor,
         "wall_s": round(wall, 3),
         **extra,
     }
@@ -376,6 +383,9 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--km-iters", type=_positive_int, default=10)
     f.add_argument("--em-iters", type=_positive_int, default=25)
     f.add_argument("--tol", type=float, default=None, help="stop EM when mean log-likelihood changes < TOL")
+    f.add_argument("--var-floor", type=float, default=None, metavar="M2",
+                   help="variance floor of UpdateParam in m^2 (float and fixed backends; default 1e-6, "
+                        "scikit-learn's reg_covar)")
     f.add_argument("--init", choices=["interval", "random"], default="interval",
                    help="initial means: equal intervals (Alg. 3) or random points (--seed)")
     f.add_argument("--camera", help="intrinsics file for a depth PNG (TUM camera.txt format)")

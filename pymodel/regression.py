@@ -36,8 +36,9 @@ LL_TOL_COARSE = {"exp2": 0.1, "exp5": 0.3}  # K <= 8
 KNOWN_GAPS = {
     "tum-fr3-30k-k128-exp5": "8-bit points over a 1.5-9.9 m frame: a 3 cm grid, variances collapse to the 1e-6 m2 "
                              "floor on points sharing a grid cell (docs/results.md, odometry)",
-    "pcl-office-50k-k32-exp2": "16-bit Exp2 lands 1.1 nat below float on this scan (Exp5: 1.5); not yet explained "
-                               "(candidates: RStd saturation on sub-mm planes, the phi table's 8-sigma range)",
+    "pcl-office-50k-k32-exp2": "RStd's largest code is sigma = 0.5 unit of an 8-bit grid for every preset (15.6 mm "
+                               "on this 4 m scan) while float keeps walls at its 1 mm floor; float with a 15.6 mm "
+                               "floor lands at -1.81 (docs/cosim.md)",
 }
 
 

@@ -68,6 +68,9 @@ def _bad_cases(tmp_path):
         "unknown preset": scene + ["--k", "4", "--preset", "exp9"],
         "float preset on fixed": scene + ["--k", "4", "--preset", "exp1"],
         "unknown scene": ["--scene", "mars", "--k", "4"],
+        "variance floor 0": scene + ["--k", "4", "--var-floor", "0"],
+        "variance floor nan": scene + ["--k", "4", "--var-floor", "nan"],
+        "variance floor on rtl": scene + ["--k", "4", "--backend", "rtl", "--var-floor", "1e-4"],
         "depth png without camera": [str(tmp_path / "d.png"), "--k", "4"],
     }
 
@@ -93,6 +96,23 @@ def test_fit_without_map_file_writes_only_the_report(tmp_path, capsys, monkeypat
                       "--km-iters", "1", "--em-iters", "1", "--report", "r.json"], capsys)
     assert rc == 0 and sorted(p.name for p in tmp_path.iterdir()) == ["r.json"]
     assert json.loads((tmp_path / "r.json").read_text())["k"] == 4
+
+
+def test_variance_floor_reaches_update_param(tmp_path, capsys):
+    """--var-floor is UpdateParam's floor: no variance of the map falls below it (the default map
+    has variances below it)."""
+    m, r = tmp_path / "m.gmm", tmp_path / "r.json"
+    rc, _, _ = run(["fit", "--scene", "blobs", "--n", "2000", "--k", "4", "--km-iters", "1", "--em-iters", "2",
+                    "--out", str(m), "--quiet"], capsys)
+    assert rc == 0 and io.read_gmm(m).var.min() < 0.04
+    for backend in ("float", "fixed"):
+        rc, _, _ = run(["fit", "--scene", "blobs", "--n", "2000", "--k", "4", "--km-iters", "1", "--em-iters", "2",
+                        "--backend", backend, "--var-floor", "0.04", "--out", str(m), "--report", str(r), "--quiet"],
+                       capsys)
+        assert rc == 0
+        var = io.read_gmm(m).var
+        assert var.min() >= 0.04 * (1 - 1e-9), backend
+        assert json.loads(r.read_text())["var_floor_m2"] == 0.04
 
 
 def test_console_script_exit_status(tmp_path):
