@@ -17,7 +17,7 @@ from .simenv import RTL, RTL_MODULES
 
 SOURCES = RTL_MODULES
 ZCU102 = {"LUT": 274_080, "FF": 548_160, "DSP": 2_520, "BRAM": 1_824}
-DEFAULT_SH_U = -4  # the default of rtl/kmem_core.v, rtl/calprob.v and rtl/calprob_pe.v
+DEFAULT_SH_U = -4  # the RTL default (kmem_top, kmem_core, calprob, calprob_pe)
 PAPER_TABLE2 = {"LUT": 0.64, "FF": 0.08, "DSP": 0.20, "BRAM": 0.09}  # GAME at K = 128
 
 
