@@ -72,6 +72,32 @@ def parse_stat(text: str) -> dict:
             "SRL": cells.get("SRL16E", 0) + cells.get("SRLC32E", 0), "cells": cells}
 
 
+def parse_modules(text: str) -> list[dict]:
+    """Per-module counts of a hierarchical stat (one instance each) with the number of instances
+    in the whole design (the hierarchy's counts multiplied down from the top)."""
+    if "=== design hierarchy ===" not in text:
+        return []
+    per_module, hier = text.split("=== design hierarchy ===", 1)
+    parts = re.split(r"^=== (.+) ===$", per_module, flags=re.M)
+    stats = {parts[i].strip(): parse_stat(parts[i + 1]) for i in range(1, len(parts), 2)}
+    # "   top   1" / "     child   N": two spaces of indent per level, counts per parent instance
+    instances: dict[str, int] = {}
+    stack: list[int] = []
+    for m in re.finditer(r"^( +)(\S+)\s+(\d+)\s*$", hier.split("Number of wires")[0], re.M):
+        depth = (len(m.group(1)) - 3) // 2
+        mult = int(m.group(3)) * (stack[depth - 1] if depth else 1)
+        del stack[depth:]
+        stack.append(mult)
+        instances[m.group(2)] = instances.get(m.group(2), 0) + mult
+    rows = []
+    for name, st in stats.items():
+        cells = st["cells"]
+        rows.append({"module": name.split("\\")[-1], "instances": instances.get(name, 0), "LUT": st["LUT"],
+                     "FF": st["FF"], "DSP": st["DSP"], "SRL": st["SRL"], "RAMB18": cells.get("RAMB18E2", 0),
+                     "RAMB36": cells.get("RAMB36E2", 0)})
+    return sorted(rows, key=lambda r: -r["instances"] * r["LUT"])
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pymodel.synth", description=__doc__.splitlines()[0])
     ap.add_argument("--preset", default="exp5")
@@ -109,6 +135,13 @@ def main(argv=None) -> int:
         print(f"| {key} | {st[key]:g} | {ZCU102[key]:,} | {st[key] / ZCU102[key]:.1%} | {PAPER_TABLE2[key]:.0%} |")
     print(f"longest combinational path (ltp): {st['ltp']} cells (in {st['ltp_module']}); SRLs {st['SRL']}, "
           f"LUT-RAM cells {st['LUTRAM_cells']}")
+    st["modules"] = parse_modules((out / "stat.txt").read_text())
+    if st["modules"]:
+        print("| module | instances | LUT | FF | DSP | SRL | RAMB18 | RAMB36 |  (per instance)")
+        print("|---|---:|---:|---:|---:|---:|---:|---:|")
+        for r in st["modules"]:
+            print(f"| {r['module']} | {r['instances']} | {r['LUT']} | {r['FF']} | {r['DSP']} | {r['SRL']} | "
+                  f"{r['RAMB18']} | {r['RAMB36']} |")
     write_json(out / "synth.json", {"top": a.top, "preset": a.preset, "k_max": a.k, "share": a.share,
                                     "flatten": a.flatten, **st})
     return 0

@@ -25,6 +25,12 @@ def test_core_synthesis(tmp_path, k_max):
     # the per-PE products stay in DSPs at any K (a multiplier lost to a typo would show here)
     assert st["DSP"] >= 10 * k_max
     assert st["LUT"] > 0 and st["FF"] > 0 and st["ltp"] > 0
+    # the per-module split adds up to the totals, with one ROM per two look-ups
+    mods = {r["module"]: r for r in st["modules"]}
+    assert mods["phi_rom"]["instances"] == math.ceil(3 * k_max / 2)
+    assert mods["calprob_pe"]["instances"] == k_max == mods["collect_stat_acc"]["instances"]
+    for key in ("LUT", "FF", "DSP"):
+        assert sum(r["instances"] * r[key] for r in st["modules"]) == st[key], key
 
 
 def test_stat_of_a_hierarchy_counts_instances():

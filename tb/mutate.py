@@ -1,0 +1,85 @@
+"""Mutation check of the testbenches: each mutation below breaks one behaviour of the RTL, and the
+testbench it names (on Icarus) must fail on every one. Run from the repository root:
+
+    .venv/bin/python tb/mutate.py [--only TEXT]
+
+Each source file is restored after its run (also on errors or Ctrl-C). Prints KILLED / SURVIVED per
+mutation and exits 1 if any survived (or if a mutation's original text is gone: STALE).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+# the pytest selection that must fail: one kmem_top case (Icarus, Exp5, K_MAX = 8), or a module's
+# testbench on Icarus (every parameter set)
+TOP = ["tb/kmem_top/test_kmem_top.py::test_kmem_top[icarus-exp5-8-128]"]
+
+
+def icarus(tb: str) -> list[str]:
+    return [tb, "-k", "icarus"]
+
+
+MUTATIONS = [
+    ("refused writes accepted", "rtl/kmem_regs.v",
+     "wresp = busy_now ? RESP_SLVERR : RESP_OKAY;", "wresp = RESP_OKAY;", TOP),
+    ("x and z swapped", "rtl/point_unpack.v",
+     "{rec[2*8*EB +: BW_Z], rec[8*EB +: BW_Z], rec[0 +: BW_Z]}",
+     "{rec[0 +: BW_Z], rec[8*EB +: BW_Z], rec[2*8*EB +: BW_Z]}", TOP),
+    ("read errors ignored", "rtl/kmem_top.v", "&& dma_err && !wr_started_reg;", "&& 1'b0;", TOP),
+    ("no alignment check", "rtl/kmem_top.v",
+     "buf_ok = a[5:0] == 6'd0 && e <= SPACE;", "buf_ok = e <= SPACE;", TOP),
+    ("weight from the wrong lane", "rtl/param_load.v",
+     "wr_w_reg <= rec[6*EW +: BW_PI];", "wr_w_reg <= rec[5*EW +: BW_PI];", TOP),
+    ("DROPPED from the wrong word", "rtl/kmem_top.v",
+     "if (word_cnt_reg == {1'b0, k_active, 3'b000}) begin", "if (word_cnt_reg == {1'b0, k_active, 3'b001}) begin",
+     TOP),
+    # the datapath: the phi ROMs, their sharing and the index clamp, the CollectStat readout
+    ("readout tree selects the wrong half", "rtl/collect_stat.v",
+     "cand[q] = rec_i[lv] ? cand[2*q+1] : cand[2*q];", "cand[q] = rec_i[lv] ? cand[2*q] : cand[2*q+1];",
+     icarus("tb/collect_stat")),
+    ("tau_y read from tau_x's bits", "rtl/collect_stat.v",
+     "3'd5: word = {{(64-ACC_TAU){1'b0}}, sel[ACC_ETA+3*ACC_RHO+ACC_TAU +: ACC_TAU]};",
+     "3'd5: word = {{(64-ACC_TAU){1'b0}}, sel[ACC_ETA+3*ACC_RHO +: ACC_TAU]};", icarus("tb/collect_stat")),
+    ("phi index not clamped", "rtl/calprob_pe.v",
+     "PHI_AW'(idx_full > IDX_LAST ? IDX_LAST : idx_full)", "PHI_AW'(idx_full)", icarus("tb/calprob")),
+    ("ROM port b given port a's look-up", "rtl/calprob.v",
+     ".addr_b(addr_b),", ".addr_b(phi_addr[2*r*PHI_AW +: PHI_AW]),", icarus("tb/calprob")),
+    ("ROM port b reads port a's address", "rtl/phi_rom.v",
+     "data_b <= phi_mem[addr_b];", "data_b <= phi_mem[addr_a];", icarus("tb/phi_rom")),
+    ("ROM ignores its enable", "rtl/phi_rom.v", "    if (en) begin", "    if (1'b1) begin", icarus("tb/phi_rom")),
+    ("one phi table entry wrong", "rtl/phi_lut.vh",
+     "phi_mem[100] = 16'd15239;", "phi_mem[100] = 16'd15238;", icarus("tb/phi_rom")),
+]
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    only = args[args.index("--only") + 1] if "--only" in args else ""
+    survived = 0
+    for what, rel, old, new, target in MUTATIONS:
+        if only not in what and only not in rel:
+            continue
+        path = ROOT / rel
+        src = path.read_text()
+        if old not in src:
+            print(f"STALE    {what}: the original text is no longer in {rel}")
+            survived += 1
+            continue
+        path.write_text(src.replace(old, new, 1))
+        try:
+            r = subprocess.run([sys.executable, "-m", "pytest", "-p", "no:dash", "-x", "-q", *target], cwd=ROOT,
+                               capture_output=True)
+        finally:
+            path.write_text(src)
+        killed = r.returncode != 0
+        survived += not killed
+        print(f"{'KILLED  ' if killed else 'SURVIVED'} {what} ({rel})", flush=True)
+    return 1 if survived else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
