@@ -175,6 +175,16 @@ def case_name(sim: str, parameters: dict) -> str:
     return sim + "".join(f"-{k}{v}" for k, v in sorted(parameters.items()))
 
 
+def _headers_newer(output: Path, sources: list[Path]) -> bool:
+    """The runner rebuilds an Icarus model only when a listed source is newer than it; the included
+    headers (rtl/*.vh: the phi ROM image, the register map) count as sources too. (Verilator
+    tracks its includes itself.)"""
+    if not output.exists():
+        return False  # a first build happens anyway
+    headers = {h for d in {RTL, *(Path(src).parent for src in sources)} for h in d.glob("*.vh")}
+    return any(h.stat().st_mtime > output.stat().st_mtime for h in headers)
+
+
 def run_cocotb(*, sim: str, toplevel: str, test_module: str, test_dir: Path, parameters: dict | None = None,
                sources: list[Path] | None = None, testcase: str | None = None, seed: int | None = None,
                extra_env: dict | None = None, build_tag: str = "", verilator_args: list[str] | None = None) -> None:
@@ -200,8 +210,10 @@ def run_cocotb(*, sim: str, toplevel: str, test_module: str, test_dir: Path, par
     build_args = list(VERILATOR_BUILD_ARGS) + list(verilator_args or []) if sim == "verilator" else []
     if sim == "verilator" and waves:
         build_args += ["--trace-fst", "--trace-structs"]
-    runner.build(sources=sources or [RTL / f"{toplevel}.v"], hdl_toplevel=toplevel, build_dir=build_dir,
-                 build_args=build_args, parameters=parameters, includes=[RTL], waves=waves)
+    srcs = list(sources or [RTL / f"{toplevel}.v"])
+    runner.build(sources=srcs, hdl_toplevel=toplevel, build_dir=build_dir,
+                 build_args=build_args, parameters=parameters, includes=[RTL], waves=waves,
+                 always=sim == "icarus" and _headers_newer(build_dir / "sim.vvp", srcs))
     # cocotbext-axi 0.1.28 trips cocotb 2.1's deprecation warnings on every transfer
     env = {"PYTHONWARNINGS": "ignore::DeprecationWarning", **(extra_env or {}),
            "PYTHONPATH": os.pathsep.join([str(test_dir), str(REPO / "tb"), str(REPO)])}
