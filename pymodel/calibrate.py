@@ -5,6 +5,14 @@
 2. The run-time rule the PS uses for each pass (fixed.choose_g_frac) was picked by
    comparing the final log-likelihood of the maps each rule produces against the
    float reference: :func:`study_g_rules`.
+3. The point grid (docs/numerics.md section 1): the paper's Eq. 10 over all coordinates with one
+   step for all axes, the finest step that clips nothing (one for all axes), and that step per
+   axis (the spec's rule), each against float and against float with that grid's variance floor:
+   :func:`study_grid`.
+4. RStd's fraction and the A shift (docs/numerics.md sections 2, 3): the final log-likelihood for
+   several f_rstd, each with the PS's A_SHIFT rule and with a fixed shift of sh_A_max: :func:`study_rstd`.
+5. The variance floor of UpdateParam (docs/numerics.md section 8): RStd's floor, one cell's
+   quantisation noise, none: :func:`study_floor`.
 """
 
 from __future__ import annotations
@@ -12,22 +20,22 @@ from __future__ import annotations
 import numpy as np
 
 from . import fixed, float_ref
-from .quant import choose_fl
-from .spec import preset
+from .quant import Grid, choose_fl
+from .spec import preset, preset_variant
 
 RULES = ("preset", "peak", "sigma1")
 
 
 def g_real(pr, z: np.ndarray, params: fixed.FixedParams) -> np.ndarray:
-    """Unrounded g values (real units) for points z: A * Phi / 2^(f_A + f_Phi)."""
+    """Unrounded g values (real units) for points z: A * Phi / 2^(f_A - a + f_Phi)."""
     amp = fixed.amplitude(pr, params)
     lut = fixed._lut_padded(pr.name)
-    d = z[:, None, :] - (params.mu[None, :, :] << pr.sh_mu)
+    d = z[:, None, :] - (params.mu[None, :, :] << pr.sh_mu)  # EM mode: KM_SHIFT plays no part
     a = np.minimum(fixed.rshift_round(np.abs(d) * params.rstd[None], pr.sh_u), pr.u_max)
     phi = lut[a >> pr.sh_lut]
     p1 = fixed.rshift_round(phi[:, :, 0] * phi[:, :, 1], pr.bw_phi)
     big = fixed.rshift_round(p1 * phi[:, :, 2], pr.bw_phi)
-    return (amp[None, :] * big).astype(np.float64) * 2.0 ** (-(pr.f_A + pr.f_Phi))
+    return (amp[None, :] * big).astype(np.float64) * 2.0 ** (-(fixed.a_frac(pr, params) + pr.f_Phi))
 
 
 def calibrate_g(points_m: np.ndarray, k: int, preset_name: str, n_sample: int = 4000, seed: int = 0,
@@ -59,4 +67,78 @@ def study_g_rules(points_m: np.ndarray, k: int, preset_name: str, km_iters: int 
     for rule in RULES:
         res = fixed.fit(points_m, k, preset_name, km_iters, em_iters, track_ll=False, g_rule=rule)
         out[rule] = {"dloglik": float_ref.loglik(points_m, res.params) - ll_ref, "dropped": res.dropped[-1]}
+    return out
+
+
+GRIDS = ("eq10", "common", "per-axis")
+
+
+def make_grid(points_m: np.ndarray, bw: int, rule: str) -> Grid:
+    """The grid of a cloud under one of the rules of :func:`study_grid` ("per-axis" is the spec's)."""
+    x = np.asarray(points_m, np.float64)
+    if rule == "per-axis":
+        return Grid.fit(x, bw)
+    if rule == "common":
+        return Grid.fit(x, bw, shift_max=0)
+    if rule == "eq10":  # the paper: Eq. 10 over all 3N coordinates, mid-range offset, one step
+        offset = 0.5 * (x.min(axis=0) + x.max(axis=0))
+        fl = choose_fl(x - offset, bw, signed=True)
+        return Grid(offset=tuple(float(v) for v in offset), fl=(fl, fl, fl), bw=bw)
+    raise ValueError(f"grid rule must be one of {GRIDS}, not {rule!r}")
+
+
+def study_grid(points_m: np.ndarray, k: int, preset_name: str, km_iters: int = 10, em_iters: int = 25) -> dict:
+    """Final mean log-likelihood of the fixed-point map under each grid rule, minus the float
+    reference's and minus float's with that grid's variance floor (fixed.yardstick_floor_m)."""
+    pr = preset(preset_name)
+    ref = float_ref.fit(points_m, k, km_iters, em_iters, track_ll=False)
+    ll_ref = float_ref.loglik(points_m, ref.params)
+    out = {"preset": pr.name, "k": k, "n_points": int(points_m.shape[0]), "float_loglik": ll_ref}
+    for rule in GRIDS:
+        g = make_grid(points_m, pr.bw_z, rule)
+        res = fixed.fit(points_m, k, pr.name, km_iters, em_iters, track_ll=False, grid=g)
+        ll = float_ref.loglik(points_m, res.params)
+        at_floor = float_ref.fit(points_m, k, km_iters, em_iters, track_ll=False,
+                                 floor=fixed.yardstick_floor_m(pr, g))
+        ll_floor = float_ref.loglik(points_m, at_floor.params)
+        out[rule] = {"fl": list(g.fl), "saturated": g.saturated(points_m), "loglik": ll, "dloglik": ll - ll_ref,
+                     "float_at_floor_loglik": ll_floor, "d_floor": ll - ll_floor, "dropped": res.dropped[-1]}
+    return out
+
+
+def study_rstd(points_m: np.ndarray, k: int, preset_name: str, f_rstds, km_iters: int = 10,
+               em_iters: int = 25) -> dict:
+    """Final mean log-likelihood minus float's (and the points dropped in the last pass) for each
+    RStd fraction in ``f_rstds`` (spec.preset_variant), with the A_SHIFT rule and, where the preset
+    has an A shift, with the fixed shift sh_A_max."""
+    base = preset(preset_name)
+    ref = float_ref.fit(points_m, k, km_iters, em_iters, track_ll=False)
+    ll_ref = float_ref.loglik(points_m, ref.params)
+    out = {"preset": base.name, "k": k, "n_points": int(points_m.shape[0]), "float_loglik": ll_ref,
+           "spec_f_rstd": base.f_rstd, "rows": []}
+    for f in f_rstds:
+        pr = preset_variant(base.name, f)
+        for rule in fixed.A_RULES if pr.sh_A_max else ("smallest",):
+            res = fixed.fit(points_m, k, pr, km_iters, em_iters, track_ll=False, a_rule=rule)
+            out["rows"].append({"f_rstd": f, "sigma_min_units": pr.sigma_min, "a_rule": rule,
+                                "dloglik": float_ref.loglik(points_m, res.params) - ll_ref,
+                                "dropped": res.dropped[-1]})
+    return out
+
+
+def study_floor(points_m: np.ndarray, k: int, preset_name: str, km_iters: int = 10, em_iters: int = 25) -> dict:
+    """Final mean log-likelihood minus float's and minus float's at the grid's floor, for each
+    fixed.FLOOR_RULES rule."""
+    pr = preset(preset_name)
+    ref = float_ref.fit(points_m, k, km_iters, em_iters, track_ll=False)
+    ll_ref = float_ref.loglik(points_m, ref.params)
+    grid = Grid.fit(points_m, pr.bw_z)
+    at_floor = float_ref.fit(points_m, k, km_iters, em_iters, track_ll=False, floor=fixed.yardstick_floor_m(pr, grid))
+    ll_floor = float_ref.loglik(points_m, at_floor.params)
+    out = {"preset": pr.name, "k": k, "n_points": int(points_m.shape[0]), "float_loglik": ll_ref,
+           "float_at_floor_loglik": ll_floor}
+    for rule in fixed.FLOOR_RULES:
+        res = fixed.fit(points_m, k, pr.name, km_iters, em_iters, track_ll=False, floor_rule=rule)
+        ll = float_ref.loglik(points_m, res.params)
+        out[rule] = {"dloglik": ll - ll_ref, "d_floor": ll - ll_floor, "dropped": res.dropped[-1]}
     return out

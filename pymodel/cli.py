@@ -27,16 +27,21 @@ def _positive_int(s: str) -> int:
 def load_input(args) -> np.ndarray:
     from . import io, scenes
 
+    if args.max_depth is not None and not (args.max_depth > 0 and np.isfinite(args.max_depth)):
+        raise InputError(f"--max-depth must be a positive depth in metres, got {args.max_depth}")
     if args.scene:
-        pts = scenes.load_scene(args.scene, n_target=args.n, seed=args.seed)
+        pts = scenes.load_scene(args.scene, n_target=args.n, seed=args.seed, max_depth=args.max_depth)
     else:
         path = Path(args.input)
         if path.suffix.lower() == ".png":
             if not args.camera:
                 raise InputError(f"{path}: a depth PNG needs --camera camera.txt (fx fy cx cy depth_scale)")
             cam = io.read_tum_camera(args.camera)
-            pts = io.depth_to_cloud(path, cam["fx"], cam["fy"], cam["cx"], cam["cy"], cam["depth_scale"])
+            pts = io.depth_to_cloud(path, cam["fx"], cam["fy"], cam["cx"], cam["cy"], cam["depth_scale"],
+                                    args.max_depth)
         else:
+            if args.max_depth is not None:
+                raise InputError("--max-depth applies to depth images (.png with --camera), not to point clouds")
             pts = io.load_cloud(path, drop_invalid=args.drop_invalid)
         if args.n:
             pts = io.voxel_downsample_to(pts, args.n)
@@ -57,7 +62,7 @@ def validate_fit(args, n_points: int) -> None:
         if not (args.var_floor > 0 and np.isfinite(args.var_floor)):
             raise InputError(f"--var-floor must be a positive variance in m^2, got {args.var_floor}")
         if args.backend == "rtl":
-            raise InputError("--var-floor applies to the float and fixed backends (the RTL's PS uses the default)")
+            raise InputError("--var-floor applies to the float and fixed backends (the RTL's PS uses the grid's floor)")
     pr = spec.preset(args.preset)
     if args.backend in ("fixed", "rtl") and pr.is_float:
         raise InputError(f"preset {pr.name} is the float preset; use --backend float")
@@ -74,15 +79,14 @@ def cmd_fit(args) -> int:
     pts = load_input(args)
     validate_fit(args, pts.shape[0])
     total = args.km_iters + args.em_iters
-    var_floor = float_ref.REG_COVAR if args.var_floor is None else args.var_floor
     bar = tqdm(total=total, desc=f"{args.backend} K={args.k} N={pts.shape[0]}", unit="pass",
                disable=args.quiet or None)
     t0 = time.perf_counter()
     if args.backend == "float":
         res = float_ref.fit(pts, args.k, args.km_iters, args.em_iters, tol=args.tol, init=args.init,
-                            seed=args.seed, progress=bar.update, reg=var_floor)
+                            seed=args.seed, progress=bar.update, floor=args.var_floor or 0.0)
         preset_name = "exp1"
-        extra = {}
+        extra = {"var_floor_m2": [args.var_floor or 0.0] * 3, "warnings": []}
     else:
         if args.backend == "rtl":
             from . import cosim
@@ -97,11 +101,11 @@ def cmd_fit(args) -> int:
                 return 1
         else:
             res = fixed.fit(pts, args.k, args.preset, args.km_iters, args.em_iters, tol=args.tol,
-                            init=args.init, seed=args.seed, progress=bar.update, reg=var_floor)
+                            init=args.init, seed=args.seed, progress=bar.update, var_floor=args.var_floor)
         preset_name = spec.preset(args.preset).name
-        g = res.grid
-        extra = {"grid": {"offset_m": list(g.offset), "fl_z": g.fl, "bw_z": g.bw, "lsb_m": g.lsb_m},
-                 "z_saturated": res.extra["z_saturated"]}
+        extra = {"grid": res.grid.as_dict(), "z_saturated": res.extra["z_saturated"],
+                 "grid_health": res.extra["grid_health"], "var_floor_m2": res.extra["var_floor_m2"],
+                 "warnings": res.extra["warnings"]}
         if args.backend == "rtl":
             extra["rtl"] = rtl_report(res.hw, args.clock_mhz)
     wall = time.perf_counter() - t0
@@ -119,10 +123,15 @@ def cmd_fit(args) -> int:
         "dropped_points": res.dropped,
         "empty_components": res.empty,
         "live_components": int((res.params.pi > 0).sum()),
-        "var_floor_m2": var_floor,
+        "reg_covar_m2": float_ref.REG_COVAR,
         "wall_s": round(wall, 3),
         **extra,
     }
+    for w in report["warnings"]:
+        print(f"game: warning: {w}", file=sys.stderr)
+    if args.strict and report["warnings"]:
+        print(f"game: error: --strict: {len(report['warnings'])} warning(s); no output written", file=sys.stderr)
+        return 2
     if args.out:
         io.write_gmm(args.out, res.params)
     if args.report:
@@ -230,13 +239,32 @@ def cmd_spec(args) -> int:
 
 
 def cmd_calibrate(args) -> int:
-    from . import calibrate, scenes
+    from . import calibrate, fixed, scenes
 
-    pts = scenes.load_scene(args.scene, n_target=args.n, seed=args.seed)
+    pts = scenes.load_scene(args.scene, n_target=args.n, seed=args.seed, max_depth=args.max_depth)
     names = [args.preset] if args.preset else spec.fixed_preset_names()
     rows = []
     for name in names:
-        if args.rules:
+        if args.grid:
+            r = calibrate.study_grid(pts, args.k, name, em_iters=args.em_iters)
+            print(f"{args.scene} N={pts.shape[0]} K={args.k} {name}: final loglik - float / - float at the "
+                  "grid's floor (" + ", ".join(f"{g} fl={tuple(r[g]['fl'])} sat={r[g]['saturated']} "
+                                               f"{r[g]['dloglik']:+.3f} / {r[g]['d_floor']:+.3f}"
+                                               for g in calibrate.GRIDS) + ")", flush=True)
+        elif args.floor:
+            r = calibrate.study_floor(pts, args.k, name, em_iters=args.em_iters)
+            print(f"{args.scene} N={pts.shape[0]} K={args.k} {name}: final loglik - float / - float at the "
+                  "grid's floor (" + ", ".join(f"{f} {r[f]['dloglik']:+.3f} / {r[f]['d_floor']:+.3f}"
+                                               for f in fixed.FLOOR_RULES) + ")", flush=True)
+        elif args.rstd:
+            frs = args.f_rstd or [spec.preset(name).f_rstd]
+            r = calibrate.study_rstd(pts, args.k, name, frs, em_iters=args.em_iters)
+            for row in r["rows"]:
+                print(f"{args.scene} N={pts.shape[0]} K={args.k} {name} f_rstd={row['f_rstd']}"
+                      f"{' (spec)' if row['f_rstd'] == r['spec_f_rstd'] else ''} sigma_min="
+                      f"{row['sigma_min_units']:.3g} units, A shift {row['a_rule']}: final loglik - float "
+                      f"{row['dloglik']:+.3f}, dropped {row['dropped']}", flush=True)
+        elif args.rules:
             r = calibrate.study_g_rules(pts, args.k, name, em_iters=args.em_iters)
             print(f"{args.scene} N={pts.shape[0]} K={args.k} {name}: final loglik - float ("
                   + ", ".join(f"{rule} {r[rule]['dloglik']:+.3f}" for rule in calibrate.RULES) + ")",
@@ -288,8 +316,12 @@ def cmd_table1(args) -> int:
     summ = ex.summarise(errs)
     title = f"Table I: bunny N={pts.shape[0]} K={k}, {trials} trials (+-15 deg, +-5 cm), seed {args.seed}"
     text = ex.markdown(summ, title)
+    pair = ex.paired(errs)
+    if pair:
+        text += "\n\n" + ex.markdown_paired(pair, f"Paired: each preset's error minus float's on the same "
+                                                     f"{trials} moved clouds")
     res = {"protocol": {"n_points": int(pts.shape[0]), "k": k, "trials": trials, "seed": args.seed,
-                        "km_iters": km, "em_iters": em}, "summary": summ, "errors": errs}
+                        "km_iters": km, "em_iters": em}, "summary": summ, "paired": pair, "errors": errs}
     if pair_trials:
         pair_root = bunny if (bunny / "data" / "bun045.ply").exists() else None
         if pair_root is not None:
@@ -311,7 +343,7 @@ def cmd_odometry(args) -> int:
     from . import odometry, scenes
 
     root = scenes.shared_data_dir()
-    tum = root / "tum_rgbd" / "fr3_long_office_household" if root else None
+    tum = root / scenes.TUM_FR3 if root else None
     if tum is None or not (tum / "groundtruth.txt").exists():
         raise InputError("game odometry needs TUM fr3/long_office_household in ../shared/data")
     n, k, frames, km, em = args.n, args.k, args.frames, args.km_iters, args.em_iters
@@ -341,19 +373,20 @@ def cmd_navigate(args) -> int:
     n, k, km, em = args.n, args.k, args.km_iters, args.em_iters
     if args.quick:
         n, k, km, em = 6000, 24, 5, 8
-    pts, maps, paths = nv.run(presets, k, n, args.seed, km, em)
-    title = f"GMM navigation: {n} points, K={k}, maps {', '.join(presets)}"
+    pts, maps, paths = nv.run(presets, k, n, args.seed, km, em, scene=args.scene)
+    title = f"GMM navigation, scene {args.scene}: {n} points, K={k}, maps {', '.join(presets)}"
     text = nv.markdown(paths, title)
     print(text)
     out = Path(args.out_dir)
-    write_json(out / "navigate.json", {
-        "protocol": {"n_points": n, "k": k, "km_iters": km, "em_iters": em, "seed": args.seed,
+    stem = "navigate" if args.scene == "boxes" else f"navigate-{args.scene}"
+    write_json(out / f"{stem}.json", {
+        "protocol": {"scene": args.scene, "n_points": n, "k": k, "km_iters": km, "em_iters": em, "seed": args.seed,
                      "start": nv.START, "goal": nv.GOAL, "beta": nv.BETA, "robot_radius": nv.ROBOT_RADIUS},
         "paths": {p: {"success": r.success, "reached": r.reached, "length_m": r.length, "clearance_m": r.clearance,
                       "xy": r.xy.tolist()} for p, r in paths.items()}})
-    nv.plot(out / "navigate.png", pts, maps, paths, title)
-    (out / "navigate.md").write_text(text + "\n")
-    print(f"wrote {out / 'navigate.json'}, {out / 'navigate.md'}, {out / 'navigate.png'}")
+    nv.plot(out / f"{stem}.png", pts, maps, paths, title, scene=args.scene)
+    (out / f"{stem}.md").write_text(text + "\n")
+    print(f"wrote {out / f'{stem}.json'}, {out / f'{stem}.md'}, {out / f'{stem}.png'}")
     return 0
 
 
@@ -384,8 +417,12 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--em-iters", type=_positive_int, default=25)
     f.add_argument("--tol", type=float, default=None, help="stop EM when mean log-likelihood changes < TOL")
     f.add_argument("--var-floor", type=float, default=None, metavar="M2",
-                   help="variance floor of UpdateParam in m^2 (float and fixed backends; default 1e-6, "
-                        "scikit-learn's reg_covar)")
+                   help="a variance floor of UpdateParam in m^2, on top of reg_covar (1e-6, added) and, for "
+                        "fixed, the grid's own floor (docs/numerics.md section 8); float and fixed backends")
+    f.add_argument("--max-depth", type=float, default=None, metavar="M",
+                   help="depth images: drop pixels farther than M metres (off unless given)")
+    f.add_argument("--strict", action="store_true",
+                   help="treat a grid warning (crowded cells, dropped points) as an error: exit 2, no output")
     f.add_argument("--init", choices=["interval", "random"], default="interval",
                    help="initial means: equal intervals (Alg. 3) or random points (--seed)")
     f.add_argument("--camera", help="intrinsics file for a depth PNG (TUM camera.txt format)")
@@ -416,7 +453,17 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--preset", default=None)
     c.add_argument("--em-iters", type=_positive_int, default=25)
     c.add_argument("--seed", type=int, default=0)
-    c.add_argument("--rules", action="store_true", help="compare the per-pass g_frac rules instead")
+    c.add_argument("--max-depth", type=float, default=None, help="depth-image scenes: cut at this depth (m)")
+    cg = c.add_mutually_exclusive_group()
+    cg.add_argument("--rules", action="store_true", help="compare the per-pass g_frac rules instead")
+    cg.add_argument("--floor", action="store_true",
+                    help="compare UpdateParam's variance floors (RStd's, one cell's noise, none) instead")
+    cg.add_argument("--rstd", action="store_true",
+                    help="compare RStd fractions (--f-rstd) with the A_SHIFT rule and a fixed A shift instead")
+    c.add_argument("--f-rstd", type=lambda s: [int(v) for v in s.split(",")], default=None,
+                   help="RStd fractions for --rstd (default: the spec's)")
+    cg.add_argument("--grid", action="store_true",
+                    help="compare the point-grid rules (Eq. 10, one covering step, per-axis steps) instead")
     c.add_argument("--out")
     c.set_defaults(func=cmd_calibrate)
 
@@ -455,6 +502,8 @@ def build_parser() -> argparse.ArgumentParser:
     v = sub.add_parser("navigate", help="plan paths on GMM maps of a scene with obstacles (Fig. 5)")
     v.add_argument("--quick", action="store_true", help="a small, fast version (tests)")
     v.add_argument("--presets", default="exp1,exp3,exp5")
+    v.add_argument("--scene", choices=["boxes", "sparse"], default="boxes",
+                   help="boxes: four box obstacles; sparse: a box and three sparsely seen 0.2 m posts")
     v.add_argument("--n", type=_positive_int, default=30_000)
     v.add_argument("--k", type=int, default=64)
     v.add_argument("--km-iters", type=_positive_int, default=10)

@@ -120,8 +120,9 @@ class PassChecker(threading.Thread):
         r = np.load(f)
         if self.z is None:
             self.z = np.load(self.job / "z.npy")
-        g_frac = int(r["g_frac"])
-        hw = fixed.FixedParams(mu=r["mu"], rstd=r["rstd"], w=r["w"], g_frac=None if g_frac < 0 else g_frac)
+        g_frac, a_sh = int(r["g_frac"]), int(r["a_shift"])
+        hw = fixed.FixedParams(mu=r["mu"], rstd=r["rstd"], w=r["w"], g_frac=None if g_frac < 0 else g_frac,
+                               a_shift=None if a_sh < 0 else a_sh, km_shift=tuple(int(v) for v in r["km_shift"]))
         got = fixed.Stats(eta=r["eta"], rho=r["rho"], tau=r["tau"], dropped=int(r["dropped"]), points=int(r["points"]))
         alg = str(r["alg"])
         t0 = time.perf_counter()
@@ -218,10 +219,9 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
         out = json.loads((job / "result.json").read_text())
         m = np.load(job / "map.npz")
         params = Params(pi=m["pi"], mu=m["mu"], var=m["var"])
-    g = out["grid"]
-    res = RtlFit(params=params, grid=Grid(tuple(g["offset"]), g["fl"], g["bw"]))
+    res = RtlFit(params=params, grid=Grid.from_dict(out["grid"]))
     res.algs, res.loglik, res.empty, res.dropped = out["algs"], out["loglik"], out["empty"], out["dropped"]
-    res.extra["z_saturated"] = out["z_saturated"]
+    res.extra.update(out["extra"])
     out["checked"] = check
     out["mismatches"] = checker.mismatches
     out["checked_passes"] = checker.checked

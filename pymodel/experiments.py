@@ -135,6 +135,49 @@ def summarise(errs: dict) -> dict:
                 "n": len(v["rot_deg"])} for p, v in errs.items()}
 
 
+def paired(errs: dict, ref: str = "exp1") -> dict:
+    """The paired view: per trial, each preset's error minus ``ref``'s on the same moved cloud (the
+    trials are in the same order for every preset); mean and a 95 % t-interval of the differences.
+    The map-to-map error common to all presets cancels, so quantisation's own cost shows."""
+    from scipy.stats import t as student_t
+
+    if ref not in errs:
+        return {}
+    out = {}
+    for p, v in errs.items():
+        if p == ref:
+            continue
+        row = {"n": len(v["rot_deg"])}
+        for key, unit in (("rot_deg", "rot"), ("trans_mm", "trans")):
+            d = np.asarray(v[key], np.float64) - np.asarray(errs[ref][key], np.float64)
+            row[f"{unit}_diff_mean"] = float(d.mean())
+            if d.size > 1:  # one trial has no interval (null in the JSON)
+                half = float(student_t.ppf(0.975, d.size - 1) * d.std(ddof=1) / np.sqrt(d.size))
+                row[f"{unit}_ci95"] = [float(d.mean() - half), float(d.mean() + half)]
+            else:
+                row[f"{unit}_ci95"] = None
+        out[p] = row
+    return out
+
+
+def markdown_paired(pair: dict, title: str, ref: str = "exp1") -> str:
+    rows = [f"**{title}**", "",
+            f"| preset | rotation − {ref} (deg), mean | 95 % interval | translation − {ref} (mm), mean "
+            "| 95 % interval | paper: rotation − float | paper: translation − float |",
+            "|---|---:|---|---:|---|---:|---:|"]
+    pref = PAPER_TABLE1[ref]
+
+    def ci(v):
+        return "—" if v is None else f"[{v[0]:+.4f}, {v[1]:+.4f}]"
+
+    for p, s in pair.items():
+        pr, pt = PAPER_TABLE1.get(p, (float("nan"), float("nan")))
+        rows.append(f"| {p} | {s['rot_diff_mean']:+.4f} | {ci(s['rot_ci95'])} | "
+                    f"{s['trans_diff_mean']:+.4f} | {ci(s['trans_ci95'])} | "
+                    f"{pr - pref[0]:+.3f} | {pt - pref[1]:+.3f} |")
+    return "\n".join(rows)
+
+
 def markdown(summary: dict, title: str) -> str:
     rows = [f"**{title}**", "",
             "| preset | rotation mean (deg) | rotation median | translation mean (mm) | translation median |"

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import float_ref
-from .quant import Grid, choose_fl, code_range, round_half_up
+from .quant import Grid, choose_fl, code_range, crowded_share, round_half_up
 from .spec import Preset, phi_lut, preset
 from .update import Params, update_params
 
@@ -42,12 +42,15 @@ def rshift_round(x: np.ndarray, sh) -> np.ndarray:
 
 @dataclass
 class FixedParams:
-    """Parameter block codes for K components: mu (K,3) signed, rstd (K,3) and w (K,) unsigned."""
+    """Parameter block codes for K components: mu (K,3) signed, rstd (K,3) and w (K,) unsigned,
+    and the pass settings that go to registers with them (docs/registers.md)."""
 
     mu: np.ndarray
     rstd: np.ndarray
     w: np.ndarray
-    g_frac: int | None = None  # fractional length of g for this pass (None: the preset's)
+    g_frac: int | None = None  # fractional length of g for this pass (None: the preset's); G_SHIFT
+    a_shift: int | None = None  # A_SHIFT (None: sh_A_max, which never saturates)
+    km_shift: tuple[int, int, int] = (0, 0, 0)  # KM_SHIFT per axis (the grid's)
 
     @property
     def k(self) -> int:
@@ -88,15 +91,40 @@ class Stats:
 
 
 # ------------------------------------------------------------------ CalProb
+def a_shift(pr: Preset, params: FixedParams) -> int:
+    """The shift the IP applies to A: min(A_SHIFT, sh_A_max) (A_SHIFT None: sh_A_max)."""
+    sh = pr.sh_A_max if params.a_shift is None else int(params.a_shift)
+    return min(sh, pr.sh_A_max)
+
+
+def a_frac(pr: Preset, params: FixedParams) -> int:
+    """A's fractional length in this pass: f_A - the applied A shift."""
+    return pr.f_A - a_shift(pr, params)
+
+
+def amp_products(params: FixedParams) -> list[int]:
+    """W_k * R_k0 * R_k1 * R_k2 exactly (Python integers: up to 64 bits for exp2)."""
+    return [int(w) * int(r[0]) * int(r[1]) * int(r[2]) for w, r in zip(params.w, params.rstd, strict=True)]
+
+
 def amplitude(pr: Preset, params: FixedParams) -> np.ndarray:
-    """A_k = round(W_k * R_k0 * R_k1 * R_k2 >> sh_A), saturated to bw_A bits. Constant over a pass."""
-    w = params.w.astype(object)
-    r = params.rstd.astype(object)
-    a = w * r[:, 0] * r[:, 1] * r[:, 2]  # exact (up to 64 bits for exp2)
-    if pr.sh_A > 0:
-        a = (a + (1 << (pr.sh_A - 1))) >> pr.sh_A
+    """A_k = sat(round(W_k * R_k0 * R_k1 * R_k2 >> a), bw_A), a = min(A_SHIFT, sh_A_max). Constant over a pass."""
+    sh = a_shift(pr, params)
     amax = (1 << pr.bw_A) - 1
-    return np.array([min(int(v), amax) for v in a], dtype=np.int64)
+    half = (1 << sh) >> 1
+    return np.array([min((v + half) >> sh, amax) for v in amp_products(params)], dtype=np.int64)
+
+
+def choose_a_shift(pr: Preset, params: FixedParams) -> int:
+    """The PS's A_SHIFT: the smallest shift at which no live component's A saturates.
+
+    A keeps its top bits where this pass's products are, not where the widest possible product
+    would be: with 16-bit RStd a broad, light component's product is 30 orders of two below the
+    bound, and a fixed shift rounded its A to 0 (every point then dropped)."""
+    live = [v for v, w in zip(amp_products(params), params.w, strict=True) if w > 0]
+    if not live:
+        return pr.sh_A_max
+    return max(0, min(pr.sh_A_max, max(live).bit_length() - pr.bw_A))
 
 
 def calprob_em(pr: Preset, z: np.ndarray, params: FixedParams, amp: np.ndarray | None = None) -> np.ndarray:
@@ -115,18 +143,32 @@ def calprob_em(pr: Preset, z: np.ndarray, params: FixedParams, amp: np.ndarray |
 
 
 def g_shift(pr: Preset, params: FixedParams) -> int:
-    """The G_SHIFT register value for a pass: sh_g = f_A + f_Phi - g_frac, in [0, sh_g_max]."""
+    """The G_SHIFT register value for a pass: sh_g = f_A - a + f_Phi - g_frac, in [0, sh_g_max]."""
     f_g = pr.f_g if params.g_frac is None else params.g_frac
-    sh = pr.f_A + pr.f_Phi - f_g
+    sh = a_frac(pr, params) + pr.f_Phi - f_g
     if not 0 <= sh <= pr.sh_g_max:
         raise ValueError(f"g_frac {f_g} gives G_SHIFT {sh}, outside 0..{pr.sh_g_max}")
     return sh
 
 
-def calprob_km(pr: Preset, z: np.ndarray, mu: np.ndarray) -> np.ndarray:
-    """Squared distance D (C,K) = sum_d (z_d - mu_d << sh_mu)^2, K-means mode (exact)."""
+def pass_registers(pr: Preset, params: FixedParams, alg: str) -> dict[str, int]:
+    """The pass settings as register values: G_SHIFT and A_SHIFT (EM; 0 in K-means, where they are
+    unused) and KM_SHIFT (both modes; unused in EM), packed as docs/registers.md says."""
+    em = alg == "em"
+    sx, sy, sz = (int(v) for v in params.km_shift)
+    # A_SHIFT as set, not as applied: the register holds what is written and the IP clamps it
+    a_reg = pr.sh_A_max if params.a_shift is None else int(params.a_shift)
+    return {"G_SHIFT": g_shift(pr, params) if em else 0, "A_SHIFT": a_reg if em else 0,
+            "KM_SHIFT": sx | sy << 2 | sz << 4}
+
+
+def calprob_km(pr: Preset, z: np.ndarray, mu: np.ndarray, km_shift=(0, 0, 0)) -> np.ndarray:
+    """Squared distance D (C,K) = sum_j (z_j - mu_j << sh_mu)^2 << 2 s_j, K-means mode (exact).
+
+    s_j = KM_SHIFT of axis j puts every axis in the finest axis' unit (docs/numerics.md section 5)."""
     d = z[:, None, :] - (mu[None, :, :] << pr.sh_mu)
-    return np.sum(d * d, axis=2)
+    sh = 2 * np.asarray(km_shift, np.int64)
+    return np.sum((d * d) << sh, axis=2)
 
 
 _LUT_CACHE: dict[str, np.ndarray] = {}
@@ -202,7 +244,7 @@ def run_pass(pr: Preset, z: np.ndarray, params: FixedParams, alg: str, chunk: in
             r, dm = allocate_em(pr, calprob_em(pr, zc, params, amp))
             dropped += int(dm.sum())
         else:
-            r = allocate_km(pr, calprob_km(pr, zc, params.mu))
+            r = allocate_km(pr, calprob_km(pr, zc, params.mu, params.km_shift))
         e, rh, t = collect(pr, zc, r)
         eta += e
         rho += rh
@@ -211,20 +253,28 @@ def run_pass(pr: Preset, z: np.ndarray, params: FixedParams, alg: str, chunk: in
 
 
 # ------------------------------------------------------------------ PS side
-def stats_to_params(pr: Preset, st: Stats, prev: Params, reg_grid: float) -> tuple[Params, np.ndarray]:
-    """UpdateParam on integer statistics; result in grid units (float64)."""
+def stats_to_params(pr: Preset, st: Stats, prev: Params, reg_grid, floor_grid=None) -> tuple[Params, np.ndarray]:
+    """UpdateParam on integer statistics; result in grid units (float64).
+
+    ``reg_grid``: scikit-learn's reg_covar in grid units squared (per axis); ``floor_grid``: the
+    variance floor, by default one cell's quantisation noise, 1/12 unit^2 (docs/numerics.md section 8)."""
+    floor = FLOOR_RULES[FLOOR_RULE](pr) if floor_grid is None else floor_grid
     return update_params(
-        st.eta, st.rho, st.tau * float(1 << pr.sh_tau), prev, unit=float(pr.r_one), reg=reg_grid
+        st.eta, st.rho, st.tau * float(1 << pr.sh_tau), prev, unit=float(pr.r_one), reg=reg_grid, floor=floor
     )
 
 
+A_RULES = ("smallest", "max")
+
+
 def quantize_params(pr: Preset, p: Params, empty: np.ndarray | None = None,
-                    g_rule: str = "sigma1") -> FixedParams:
-    """Float parameters (grid units) -> parameter block codes.
+                    g_rule: str = "sigma1", km_shift=(0, 0, 0), a_rule: str = "smallest") -> FixedParams:
+    """Float parameters (grid units) -> parameter block codes and pass settings.
 
     mu: round(mu / 2^sh_mu), saturated; RStd: round(2^f_rstd / sigma) in [1, rstd_max];
     W: round(pi / max(pi) * w_max) in [1, w_max] for live components, 0 for empty ones;
-    g_frac: :func:`choose_g_frac`.
+    A_SHIFT: :func:`choose_a_shift` (``a_rule`` "max": sh_A_max, the fixed shift of a design
+    without the register); g_frac: :func:`choose_g_frac`; KM_SHIFT: the grid's.
     """
     if empty is None:
         empty = p.pi <= 0
@@ -239,14 +289,17 @@ def quantize_params(pr: Preset, p: Params, empty: np.ndarray | None = None,
     if np.any(live):
         pmax = p.pi[live].max()
         w[live] = np.clip(round_half_up(p.pi[live] / pmax * pr.w_max), 1, pr.w_max).astype(np.int64)
-    fp = FixedParams(mu=mu, rstd=rstd, w=w)
+    fp = FixedParams(mu=mu, rstd=rstd, w=w, km_shift=tuple(int(v) for v in km_shift))
+    if a_rule not in A_RULES:
+        raise ValueError(f"a_rule must be one of {A_RULES}, not {a_rule!r}")
+    fp.a_shift = choose_a_shift(pr, fp) if a_rule == "smallest" else pr.sh_A_max
     fp.g_frac = choose_g_frac(pr, fp, g_rule)
     return fp
 
 
-def g_frac_range(pr: Preset) -> tuple[int, int]:
-    """Legal g fractional lengths: the shift sh_g = f_A + f_Phi - g_frac stays in [0, bw_A + bw_Phi - 1]."""
-    top = pr.f_A + pr.f_Phi
+def g_frac_range(pr: Preset, fp: FixedParams | None = None) -> tuple[int, int]:
+    """Legal g fractional lengths: the shift sh_g = f_A - a + f_Phi - g_frac stays in [0, bw_A + bw_Phi - 1]."""
+    top = (pr.f_A - pr.sh_A_max if fp is None else a_frac(pr, fp)) + pr.f_Phi
     return top - (pr.bw_A + pr.bw_Phi - 1), top
 
 
@@ -256,7 +309,7 @@ def g_probe_values(pr: Preset, fp: FixedParams, u_probe: int) -> np.ndarray:
     ph = int(lut[u_probe << pr.lut_index_frac]) if u_probe < pr.lut_size >> pr.lut_index_frac else 0
     big = int(rshift_round(rshift_round(ph * ph, pr.bw_phi) * ph, pr.bw_phi))
     amp = amplitude(pr, fp).astype(np.float64)
-    vals = amp * big * 2.0 ** (-(pr.f_A + pr.f_Phi))
+    vals = amp * big * 2.0 ** (-(a_frac(pr, fp) + pr.f_Phi))
     return vals[(fp.w > 0) & (vals > 0)]
 
 
@@ -267,21 +320,21 @@ def choose_g_frac(pr: Preset, fp: FixedParams, rule: str = "sigma1") -> int:
     standard deviation away on every axis. peak: the same at the centre. preset: the
     fixed value in spec.json (what a design without the register would use).
     """
+    lo, hi = g_frac_range(pr, fp)
     if rule == "preset":
-        return pr.f_g
+        return min(max(pr.f_g, lo), hi)
     u = {"sigma1": 1, "peak": 0}[rule]
     vals = g_probe_values(pr, fp, u)
     if vals.size == 0:
-        return pr.f_g
-    lo, hi = g_frac_range(pr)
+        return min(max(pr.f_g, lo), hi)
     return choose_fl(vals, pr.bw_g, signed=False, candidates=range(lo, hi + 1))
 
 
-def km_fixed_params(pr: Preset, mu_grid: np.ndarray) -> FixedParams:
-    """K-means pass parameters: the means; equal weights and unit RStd (unused by the K-means path)."""
+def km_fixed_params(pr: Preset, mu_grid: np.ndarray, km_shift=(0, 0, 0)) -> FixedParams:
+    """K-means pass parameters: the means and KM_SHIFT; equal weights and unit RStd (unused by the K-means path)."""
     k = mu_grid.shape[0]
     p = Params(pi=np.full(k, 1.0 / k), mu=mu_grid, var=np.ones((k, 3)))
-    return quantize_params(pr, p)
+    return quantize_params(pr, p, km_shift=km_shift)
 
 
 @dataclass
@@ -295,10 +348,46 @@ def to_metres(grid: Grid, p: Params) -> Params:
     return Params(pi=p.pi.copy(), mu=grid.from_grid(p.mu), var=p.var * grid.lsb_m**2)
 
 
+def yardstick_floor_m(pr: Preset, grid: Grid) -> np.ndarray:
+    """(3,) m^2 per axis: (sigma_min * LSB_j)^2, sigma_min = RStd's largest code (half a unit of an
+    8-bit grid). The float reference run with this floor is the fair yardstick for an 8-bit-point
+    preset (docs/numerics.md section 8): an 8-bit grid cannot resolve a surface thinner than that."""
+    return (pr.sigma_min * grid.lsb_m) ** 2
+
+
+# UpdateParam's variance floor in grid units^2 (docs/numerics.md section 8): the spec's rule, "cell12" (the
+# quantisation noise of one grid cell), and the candidates it was measured against (game calibrate --floor)
+FLOOR_RULES = {"cell12": lambda pr: 1.0 / 12.0, "rstd": lambda pr: pr.sigma_min**2, "none": lambda pr: 0.0}
+FLOOR_RULE = "cell12"
+
+
+# Grid health: a frame above either share gets a warning (report.json "warnings"; exit 2 with
+# `game fit --strict`). Measured on every real scan in the regression and every TUM odometry frame:
+# crowded 0.000, dropped below 0.1 % (docs/numerics.md section 1).
+WARN_CROWDED_SHARE = 0.05
+WARN_DROPPED_SHARE = 0.01
+
+
+def grid_health(z: np.ndarray, k: int, dropped_last: int) -> tuple[dict, list[str]]:
+    """Shares of crowded and dropped points and the warnings they raise (docs/numerics.md section 1)."""
+    n = z.shape[0]
+    crowded = crowded_share(z, k)
+    dropped = dropped_last / n
+    warns = []
+    if crowded > WARN_CROWDED_SHARE:
+        warns.append(f"the grid is too coarse for this cloud: {100 * crowded:.1f} % of the points lie in grid "
+                     f"cells holding more than N/K points each (crop the cloud, e.g. --max-depth, or use a "
+                     f"16-bit-point preset)")
+    if dropped > WARN_DROPPED_SHARE:
+        warns.append(f"{100 * dropped:.1f} % of the points were dropped in the last pass (far from every "
+                     f"Gaussian at this g precision): the map does not cover them")
+    return {"crowded_share": crowded, "dropped_share": dropped}, warns
+
+
 def fit(
     points_m: np.ndarray,
     k: int,
-    preset_name: str | None = None,
+    preset_name: str | Preset | None = None,
     km_iters: int = 10,
     em_iters: int = 25,
     tol: float | None = None,
@@ -311,6 +400,10 @@ def fit(
     seed: int = 0,
     progress=None,
     pass_fn=None,
+    var_floor: float | None = None,
+    grid: Grid | None = None,
+    a_rule: str = "smallest",
+    floor_rule: str = FLOOR_RULE,
 ) -> FixedFit:
     """Algorithm 3 on the integer model, with the PS steps in float64.
 
@@ -319,22 +412,36 @@ def fit(
     ``keep_stats``, the Stats and the parameter codes the IP was given).
     ``pass_fn(z, hw, alg) -> Stats`` runs one pass instead of :func:`run_pass` (the co-simulation
     passes the RTL here; the schedule and every PS step stay this function's).
+    ``var_floor`` (m^2): a floor of the user's, applied above the grid's own (``floor_rule``).
+    ``grid``: use this grid instead of the spec's (:meth:`Grid.fit`); for the design studies of
+    pymodel.calibrate. Its KM_SHIFT must be within the preset's range. ``preset_name`` may also be
+    a Preset (spec.preset_variant, for the same studies); ``a_rule``: see :func:`quantize_params`;
+    ``floor_rule``: the grid's variance floor, "cell12" (the spec's: one cell's quantisation noise,
+    1/12 unit^2), "rstd" (RStd's largest code, sigma_min^2) or "none" (reg_covar only), see :data:`FLOOR_RULES`.
     """
-    pr = preset(preset_name)
+    pr = preset_name if isinstance(preset_name, Preset) else preset(preset_name)
     if pr.is_float:
         raise ValueError("the float preset has no fixed-point model; use float_ref")
     x = np.asarray(points_m, np.float64)
-    grid = Grid.fit(x, pr.bw_z)
+    grid = grid or Grid.fit(x, pr.bw_z, pr.axis_shift_max)
+    if grid.bw != pr.bw_z or max(grid.km_shift) > pr.axis_shift_max:
+        raise ValueError(f"grid {grid} does not suit preset {pr.name}")
     z = grid.quantize_points(x)
-    reg_grid = reg * 2.0 ** (2 * grid.fl)
+    lsb2 = grid.lsb_m**2
+    reg_grid = reg / lsb2
+    if floor_rule not in FLOOR_RULES:
+        raise ValueError(f"floor_rule must be one of {tuple(FLOOR_RULES)}, not {floor_rule!r}")
+    floor_grid = np.maximum(FLOOR_RULES[floor_rule](pr), 0.0 if var_floor is None else var_floor / lsb2)
+    ks = grid.km_shift
     p = float_ref.initial_params(z.astype(np.float64), k, init, seed, km_iters)
-    hw = km_fixed_params(pr, p.mu) if km_iters else quantize_params(pr, p, g_rule=g_rule)
+    hw = km_fixed_params(pr, p.mu, ks) if km_iters else quantize_params(pr, p, g_rule=g_rule, km_shift=ks,
+                                                                         a_rule=a_rule)
     res = FixedFit(params=p, grid=grid)
     res.extra["z_saturated"] = grid.saturated(x)
 
     for i, alg in enumerate(["km"] * km_iters + ["em"] * em_iters):
         st = pass_fn(z, hw, alg) if pass_fn else run_pass(pr, z, hw, alg, chunk)
-        p, empty = stats_to_params(pr, st, p, reg_grid)
+        p, empty = stats_to_params(pr, st, p, reg_grid, floor_grid)
         if keep_stats:
             res.stats.append(st)
             res.params_hw.append(hw)
@@ -343,6 +450,8 @@ def fit(
         if res.converged(tol):
             break
         # the next pass: means only while K-means goes on, the full parameters for EM (Alg. 3)
-        hw = km_fixed_params(pr, p.mu) if i + 1 < km_iters else quantize_params(pr, p, empty, g_rule)
+        hw = km_fixed_params(pr, p.mu, ks) if i + 1 < km_iters else quantize_params(pr, p, empty, g_rule, ks, a_rule)
     res.params = to_metres(grid, p)
+    res.extra["var_floor_m2"] = [float(v) for v in floor_grid * lsb2]
+    res.extra["grid_health"], res.extra["warnings"] = grid_health(z, k, res.dropped[-1] if res.dropped else 0)
     return res

@@ -162,9 +162,11 @@ def fit(
     init: str = "interval",
     seed: int = 0,
     progress=None,
+    floor=0.0,
 ) -> FitResult:
     """Algorithm 3. ``tol``: stop EM when the mean log-likelihood changes by less than tol.
-    ``init``/``seed``: see :func:`initial_params`."""
+    ``init``/``seed``: see :func:`initial_params`. ``floor``: a variance floor (scalar or per axis,
+    m^2) above ``reg``, e.g. a fixed-point grid's resolution (pymodel.fixed.yardstick_floor_m)."""
     x = np.asarray(points, np.float64)
     p = initial_params(x, k, init, seed, km_iters)
     res = FitResult(params=p)
@@ -173,7 +175,7 @@ def fit(
             eta, rho, tau = km_stats(x, p.mu, chunk)
         else:
             eta, rho, tau, _ = em_stats(x, p, chunk)
-        p, empty = update_params(eta, rho, tau, p, unit=1.0, reg=reg)
+        p, empty = update_params(eta, rho, tau, p, unit=1.0, reg=reg, floor=floor)
         res.record(alg, loglik(x, p, chunk) if track_ll else float("nan"), empty, 0, progress)
         if res.converged(tol):
             break

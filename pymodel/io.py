@@ -66,8 +66,10 @@ def load_cloud(path: str | os.PathLike, drop_invalid: bool = False) -> np.ndarra
 
 
 def depth_to_cloud(depth_png: str | os.PathLike, fx: float, fy: float, cx: float, cy: float,
-                   depth_scale: float = 5000.0, max_depth: float = 10.0) -> np.ndarray:
-    """A TUM-format 16-bit depth PNG (value / depth_scale = metres, 0 = no data) -> camera-frame cloud."""
+                   depth_scale: float = 5000.0, max_depth: float | None = None) -> np.ndarray:
+    """A TUM-format 16-bit depth PNG (value / depth_scale = metres, 0 = no data) -> camera-frame cloud.
+
+    ``max_depth`` (metres): drop pixels farther than that (off unless given)."""
     p = Path(depth_png)
     if not p.is_file():
         raise InputError(f"{p}: no such file")
@@ -81,9 +83,11 @@ def depth_to_cloud(depth_png: str | os.PathLike, fx: float, fy: float, cx: float
     h, w = arr.shape[:2]
     intr = o3d.camera.PinholeCameraIntrinsic(w, h, fx, fy, cx, cy)
     pc = o3d.geometry.PointCloud.create_from_depth_image(
-        img, intr, depth_scale=depth_scale, depth_trunc=max_depth, project_valid_depth_only=True
+        img, intr, depth_scale=depth_scale, depth_trunc=1e9 if max_depth is None else max_depth,
+        project_valid_depth_only=True
     )
-    return check_points(np.asarray(pc.points), str(p))
+    what = str(p) if max_depth is None else f"{p} (depth <= {max_depth:g} m)"
+    return check_points(np.asarray(pc.points), what)
 
 
 def read_tum_camera(path: str | os.PathLike) -> dict:

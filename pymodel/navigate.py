@@ -1,9 +1,12 @@
 """GMM navigation (paper Section II-B, Fig. 5): a gradient field from the map's density and
 a planner that follows it around obstacles to a goal.
 
-Scene (``nav_scene``): a 10 m x 6 m floor with walls and box obstacles; the cloud samples
-the vertical faces of walls and boxes between 0 and 1 m height. The robot moves in the
-plane z = ROBOT_Z.
+Scenes (``SCENES``, ``nav_scene``): a 10 m x 6 m floor with walls and obstacles; the cloud samples
+the vertical faces of walls and obstacles between 0 and 1 m height, in proportion to their length
+times their density (1 for walls and boxes). ``boxes``: four box obstacles. ``sparse``: one box and
+three 0.2 m posts across the straight path, sampled at a quarter of the walls' density (a thin
+object far from a depth camera): the case in which the paper's all-8-bit map fails (Fig. 5: "an
+object with too few points will not be constructed"). The robot moves in the plane z = ROBOT_Z.
 
 Field: with the map density p(x) = sum_k pi_k N(x; mu_k, diag var_k), the potential is
 
@@ -43,40 +46,63 @@ GOAL_TOL = 0.1
 MAX_STEPS = 3000
 
 FLOOR = ((0.0, 0.0), (10.0, 6.0))
-# obstacles as (x0, y0, x1, y1) footprints, 1 m tall
-OBSTACLES = [
-    (2.5, 1.8, 3.3, 3.6),
-    (5.0, 3.2, 5.8, 6.0),
-    (5.0, 0.0, 5.8, 2.0),
-    (7.2, 1.2, 7.9, 3.0),
-]
 START = (1.0, 2.2)
 GOAL = (9.2, 3.2)
 
 
-def nav_scene(n: int = 30_000, seed: int = 0, noise: float = 0.005) -> np.ndarray:
+@dataclass(frozen=True)
+class NavScene:
+    """Obstacles as (x0, y0, x1, y1) footprints, 1 m tall, each with its point density relative to the walls'."""
+
+    obstacles: tuple
+    density: tuple
+
+
+def _post(x: float, y: float, half: float = 0.1) -> tuple:
+    return (x - half, y - half, x + half, y + half)
+
+
+def _on_path(x: float) -> float:
+    """y of the straight line from START to GOAL at x."""
+    return START[1] + (x - START[0]) * (GOAL[1] - START[1]) / (GOAL[0] - START[0])
+
+
+SCENES = {
+    "boxes": NavScene(obstacles=((2.5, 1.8, 3.3, 3.6), (5.0, 3.2, 5.8, 6.0), (5.0, 0.0, 5.8, 2.0),
+                                 (7.2, 1.2, 7.9, 3.0)),
+                      density=(1.0, 1.0, 1.0, 1.0)),
+    "sparse": NavScene(obstacles=((2.5, 1.8, 3.3, 3.6), _post(4.6, _on_path(4.6)), _post(6.0, _on_path(6.0)),
+                                  _post(7.4, _on_path(7.4))),
+                       density=(1.0, 0.25, 0.25, 0.25)),
+}
+
+
+def nav_scene(n: int = 30_000, seed: int = 0, noise: float = 0.005, scene: str = "boxes") -> np.ndarray:
     """Points (n,3) on the vertical faces of the walls and obstacles, z in [0, 1] m."""
+    sc = SCENES[scene]
     rng = np.random.default_rng(seed)
     (fx0, fy0), (fx1, fy1) = FLOOR
     segs = [((fx0, fy0), (fx1, fy0)), ((fx1, fy0), (fx1, fy1)), ((fx1, fy1), (fx0, fy1)), ((fx0, fy1), (fx0, fy0))]
-    for x0, y0, x1, y1 in OBSTACLES:
+    dens = [1.0] * 4
+    for (x0, y0, x1, y1), d in zip(sc.obstacles, sc.density, strict=True):
         segs += [((x0, y0), (x1, y0)), ((x1, y0), (x1, y1)), ((x1, y1), (x0, y1)), ((x0, y1), (x0, y0))]
+        dens += [d] * 4
     a = np.array([s[0] for s in segs])
     b = np.array([s[1] for s in segs])
-    lengths = np.linalg.norm(b - a, axis=1)
-    which = rng.choice(len(segs), size=n, p=lengths / lengths.sum())
+    weights = np.linalg.norm(b - a, axis=1) * np.array(dens)
+    which = rng.choice(len(segs), size=n, p=weights / weights.sum())
     u = rng.uniform(size=n)[:, None]
     xy = a[which] + u * (b[which] - a[which])
     z = rng.uniform(0.0, 1.0, size=n)
     return np.column_stack([xy, z]) + rng.normal(0.0, noise, size=(n, 3))
 
 
-def clearance(xy: np.ndarray) -> np.ndarray:
+def clearance(xy: np.ndarray, scene: str = "boxes") -> np.ndarray:
     """Distance from points (M,2) to the nearest obstacle footprint or wall (0 inside)."""
     xy = np.atleast_2d(xy)
     (fx0, fy0), (fx1, fy1) = FLOOR
     d = np.minimum.reduce([xy[:, 0] - fx0, fx1 - xy[:, 0], xy[:, 1] - fy0, fy1 - xy[:, 1]])
-    for x0, y0, x1, y1 in OBSTACLES:
+    for x0, y0, x1, y1 in SCENES[scene].obstacles:
         dx = np.maximum.reduce([x0 - xy[:, 0], np.zeros(len(xy)), xy[:, 0] - x1])
         dy = np.maximum.reduce([y0 - xy[:, 1], np.zeros(len(xy)), xy[:, 1] - y1])
         d = np.minimum(d, np.hypot(dx, dy))
@@ -134,7 +160,8 @@ class Path2D:
         return self.reached and self.clearance >= SAFE_CLEARANCE
 
 
-def plan(field: Field, start=START, goal=GOAL, step: float = STEP, max_steps: int = MAX_STEPS) -> Path2D:
+def plan(field: Field, start=START, goal=GOAL, step: float = STEP, max_steps: int = MAX_STEPS,
+         scene: str = "boxes") -> Path2D:
     """Fixed-step descent of U; stops at the goal, after max_steps, or when stalled."""
     x = np.asarray(start, np.float64)
     goal = np.asarray(goal, np.float64)
@@ -155,19 +182,19 @@ def plan(field: Field, start=START, goal=GOAL, step: float = STEP, max_steps: in
             break
     xy = np.array(pts)
     length = float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
-    return Path2D(xy=xy, reached=success, length=length, clearance=float(clearance(xy).min()))
+    return Path2D(xy=xy, reached=success, length=length, clearance=float(clearance(xy, scene).min()))
 
 
 def run(presets=("exp1", "exp3", "exp5"), k: int = 64, n: int = 30_000, seed: int = 0,
-        km_iters: int = 10, em_iters: int = 25):
+        km_iters: int = 10, em_iters: int = 25, scene: str = "boxes"):
     """Maps of the navigation scene for each preset, and the planned path on each."""
     from . import experiments
 
-    pts = nav_scene(n, seed)
+    pts = nav_scene(n, seed, scene=scene)
     maps, paths = {}, {}
     for p in presets:
         maps[p] = experiments.fit_map(pts, k, p, km_iters, em_iters)
-        paths[p] = plan(Field(maps[p].pi, maps[p].mu, maps[p].var, GOAL))
+        paths[p] = plan(Field(maps[p].pi, maps[p].mu, maps[p].var, GOAL), scene=scene)
     return pts, maps, paths
 
 
@@ -184,7 +211,7 @@ def markdown(paths: dict, title: str) -> str:
     return "\n".join(rows)
 
 
-def plot(path, pts: np.ndarray, maps: dict, paths: dict, title: str) -> None:
+def plot(path, pts: np.ndarray, maps: dict, paths: dict, title: str, scene: str = "boxes") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -195,7 +222,7 @@ def plot(path, pts: np.ndarray, maps: dict, paths: dict, title: str) -> None:
 
     fig, axes = plt.subplots(1, len(maps), figsize=(5.5 * len(maps), 4), squeeze=False)
     for ax, (name, m) in zip(axes[0], maps.items(), strict=True):
-        for x0, y0, x1, y1 in OBSTACLES:
+        for x0, y0, x1, y1 in SCENES[scene].obstacles:
             ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.85"))
         for k in np.nonzero(m.pi > 0)[0]:
             ax.add_patch(Ellipse(m.mu[k, :2], 4 * np.sqrt(m.var[k, 0]), 4 * np.sqrt(m.var[k, 1]),

@@ -59,6 +59,21 @@ def frames_with_gt(root: Path) -> list[tuple[float, Path, np.ndarray]]:
     return sorted(out, key=lambda r: r[0])
 
 
+def odometry_frames(root: Path, max_frames: int | None = None) -> list[tuple[float, Path, np.ndarray]]:
+    """The consecutive run of frames with ground truth (frame 17 is 2.3 s later and is not an odometry step)."""
+    frames = frames_with_gt(root)
+    dts = np.diff([f[0] for f in frames])
+    cut = int(np.argmax(dts > 0.1)) + 1 if np.any(dts > 0.1) else len(frames)
+    return frames[:cut][: max_frames or None]
+
+
+def frame_cloud(root: Path, depth_png: Path, n_points: int, max_depth: float | None = None) -> np.ndarray:
+    """One frame's cloud as the odometry maps it: camera frame, voxel-filtered to about n_points."""
+    cam = read_tum_camera(root / "camera.txt")
+    pts = depth_to_cloud(depth_png, cam["fx"], cam["fy"], cam["cx"], cam["cy"], cam["depth_scale"], max_depth)
+    return voxel_downsample_to(pts, n_points)
+
+
 @dataclass
 class Run:
     label: str
@@ -72,14 +87,8 @@ def run(root: Path, n_points: int = 30_000, k: int = 128, max_frames: int | None
         km_iters: int = 10, em_iters: int = 25, seed: int = 0, progress: bool = True):
     from tqdm import tqdm
 
-    cam = read_tum_camera(root / "camera.txt")
-    frames = frames_with_gt(root)
-    # the consecutive run (frame 17 is 2.3 s later and is not an odometry step)
-    dts = np.diff([f[0] for f in frames])
-    cut = int(np.argmax(dts > 0.1)) + 1 if np.any(dts > 0.1) else len(frames)
-    frames = frames[:cut][: max_frames or None]
-    clouds = [voxel_downsample_to(depth_to_cloud(f[1], cam["fx"], cam["fy"], cam["cx"], cam["cy"],
-                                                 cam["depth_scale"]), n_points) for f in frames]
+    frames = odometry_frames(root, max_frames)
+    clouds = [frame_cloud(root, f[1], n_points) for f in frames]
     gt = [f[2] for f in frames]
     runs = {}
     configs = configs or list(CONFIGS)

@@ -144,16 +144,25 @@ def shared_data_dir() -> Path | None:
     return None
 
 
+TUM_FR3 = "tum_rgbd/fr3_long_office_household"
 DATA_SCENES = {
     "bunny": "stanford_bunny/reconstruction/bun_zipper.ply",
-    "tum-fr3": "tum_rgbd/fr3_long_office_household",
+    "tum-fr3": TUM_FR3,
     "pcl-office": "pcl_indoor_depth/office1.pcd",
 }
 
 
-def load_scene(name: str, n_target: int | None = None, seed: int = 0) -> np.ndarray:
-    """A named scene in metres: 'room', 'blobs', or a real one from ../shared/data."""
+DEPTH_SCENES = ("tum-fr3",)
+
+
+def load_scene(name: str, n_target: int | None = None, seed: int = 0, max_depth: float | None = None) -> np.ndarray:
+    """A named scene in metres: 'room', 'blobs', or a real one from ../shared/data.
+
+    ``max_depth`` cuts the depth-image scenes (DEPTH_SCENES) at that depth, in metres."""
     from .io import InputError, depth_to_cloud, load_cloud, read_tum_camera, voxel_downsample_to
+
+    if max_depth is not None and name not in DEPTH_SCENES:
+        raise InputError(f"--max-depth applies to depth images (scenes {', '.join(DEPTH_SCENES)}), not {name!r}")
 
     if name == "room":
         return room(n_target or 90_000, seed=seed)
@@ -168,7 +177,7 @@ def load_scene(name: str, n_target: int | None = None, seed: int = 0) -> np.ndar
     if name == "tum-fr3":
         cam = read_tum_camera(path / "camera.txt")
         first = sorted((path / "depth").glob("*.png"))[0]
-        pts = depth_to_cloud(first, cam["fx"], cam["fy"], cam["cx"], cam["cy"], cam["depth_scale"])
+        pts = depth_to_cloud(first, cam["fx"], cam["fy"], cam["cx"], cam["cy"], cam["depth_scale"], max_depth)
     else:
         pts = load_cloud(path, drop_invalid=True)
     return voxel_downsample_to(pts, n_target) if n_target else pts

@@ -31,6 +31,11 @@ def n_max() -> int:
     return 1 << int(raw()["limits"]["log2_n_max"])
 
 
+def axis_shift_max() -> int:
+    """Largest difference between the fractional lengths of two axes of the point grid (KM_SHIFT's range)."""
+    return int(raw()["limits"]["axis_shift_max"])
+
+
 def preset_names() -> list[str]:
     return list(raw()["presets"])
 
@@ -69,12 +74,13 @@ class Preset:
     bw_stat: int = 64
     log2_n_max: int = 20
     k_max: int = 128
+    axis_shift_max: int = 3
     # derived
     sh_mu: int = 0
     f_rstd: int = 0
     sh_u: int = 0
     sh_lut: int = 0
-    sh_A: int = 0
+    sh_A_max: int = 0
     f_A: int = 0
     sh_g: int = 0
     sh_g_max: int = 0
@@ -107,13 +113,19 @@ class Preset:
     def stats_block_bytes(self, k: int) -> int:
         return (k + 1) * self.stat_record_bytes
 
+    @property
+    def sigma_min(self) -> float:
+        """The smallest sigma the parameter block can express, in grid units: RStd's largest code.
+        UpdateParam never lets a variance fall below its square (docs/numerics.md section 8)."""
+        return 2.0**self.f_rstd / self.rstd_max
+
     def as_dict(self) -> dict:
         d = asdict(self)
         d.pop("extra")
         return d
 
 
-def _derive(name: str, p: dict) -> Preset:
+def _derive(name: str, p: dict, f_rstd: int | None = None) -> Preset:
     lim = raw()["limits"]
     com = raw()["common"]
     if p["float"]:
@@ -129,14 +141,22 @@ def _derive(name: str, p: dict) -> Preset:
         raise ValueError("Phi.frac must equal 3*phi.frac - 2*phi.bw (two products, each >> phi.bw)")
     lut_frac = com["phi_lut"]["index_frac"]
     lut_size = com["phi_lut"]["size"]
-    # RStd is 1/sigma in 1/(grid unit); its LSB is chosen so that the largest code
-    # means sigma = 0.5 unit of an 8-bit grid, whatever the point width.
-    f_rstd = bw_rstd - 1 + (bw_z - 8)
+    # RStd is 1/sigma in 1/(grid unit). With as many RStd bits as z bits, code 1 means sigma = half the
+    # grid (2^(bw_z-1) units), the broadest component that means anything, and the largest code
+    # sigma_min = 2^f_rstd / rstd_max is half a unit. An RStd with fewer bits than z cannot span that
+    # range; it gives up one octave at the broad end (code 1: a quarter of the grid) for one at the
+    # thin end (sigma_min = 64.3 units for an 8-bit RStd on a 16-bit grid), measured best by
+    # `game calibrate --rstd` (docs/numerics.md section 2).
+    if f_rstd is None:
+        f_rstd = bw_z - 1 if bw_rstd >= bw_z else bw_z - 2
+    f_rstd = int(f_rstd)
     bw_A = com["A"]["bw"]
-    sh_A = max(0, bw_pi + 3 * bw_rstd - bw_A)
-    f_A = bw_pi + 3 * f_rstd - sh_A
+    # A = W R0 R1 R2 >> A_SHIFT (a run-time register); sh_A_max never saturates, larger shifts are clamped
+    sh_A_max = max(0, bw_pi + 3 * bw_rstd - bw_A)
+    f_A = bw_pi + 3 * f_rstd  # A's fraction at A_SHIFT = 0; A_SHIFT = a gives f_A - a
     f_g = int(p["g_frac"])
-    sh_g = f_A + f_Phi - f_g
+    sh_g = f_A - sh_A_max + f_Phi - f_g  # reset value, at A_SHIFT = sh_A_max
+    s_max = int(lim["axis_shift_max"])
     acc_tau_full = bw_r + 2 * bw_z - 2 + L  # unsigned bits of sum r*z^2
     stat_bw = com["stat"]["bw"]
     sh_tau = max(0, acc_tau_full - (stat_bw - 1))
@@ -165,11 +185,12 @@ def _derive(name: str, p: dict) -> Preset:
         bw_stat=stat_bw,
         log2_n_max=L,
         k_max=int(lim["k_max"]),
+        axis_shift_max=s_max,
         sh_mu=bw_z - bw_mu,
         f_rstd=f_rstd,
         sh_u=f_rstd - f_u,
         sh_lut=f_u - lut_frac,
-        sh_A=sh_A,
+        sh_A_max=sh_A_max,
         f_A=f_A,
         sh_g=sh_g,
         sh_g_max=bw_A + com["Phi"]["bw"] - 1,
@@ -179,7 +200,7 @@ def _derive(name: str, p: dict) -> Preset:
         g_max=(1 << bw_g) - 1,
         u_max=(1 << (com["u"]["bw"] - 1)) - 1,
         bw_d=bw_z + 1,
-        bw_dist=2 * (bw_z + 1) + 2,
+        bw_dist=2 * (bw_z + 1) + 2 + 2 * s_max,  # three d^2 terms, each scaled by up to 4^s_max
         acc_eta=bw_r + L,
         acc_rho=bw_r + bw_z + L,
         acc_tau=acc_tau_full - sh_tau,
@@ -200,7 +221,9 @@ def _check(p: Preset) -> None:
     if p.lut_size << p.sh_lut > p.u_max + 1:
         raise ValueError(f"{p.name}: phi LUT covers more than the |u| range")
     if not 0 <= p.sh_g <= p.sh_g_max:
-        raise ValueError(f"{p.name}: g_frac {p.f_g} exceeds the product's fraction {p.f_A + p.f_Phi}")
+        raise ValueError(f"{p.name}: g_frac {p.f_g} gives a reset G_SHIFT {p.sh_g} outside 0..{p.sh_g_max}")
+    if not 0 <= p.axis_shift_max <= 3:
+        raise ValueError(f"{p.name}: axis_shift_max must be 0..3 (KM_SHIFT fields are 2 bits)")
     if max(p.acc_eta, p.acc_rho, p.acc_tau) > p.bw_stat - 1:
         raise ValueError(f"{p.name}: an accumulator does not fit a signed {p.bw_stat}-bit word")
     # products the model forms in int64 (and the RTL in DSPs)
@@ -215,6 +238,13 @@ def preset(name: str | None = None) -> Preset:
     if name not in presets:
         raise KeyError(f"unknown preset {name!r}; choose one of {', '.join(presets)}")
     return _derive(name, presets[name])
+
+
+def preset_variant(name: str, f_rstd: int) -> Preset:
+    """A preset with another RStd fraction, everything that depends on it re-derived and checked:
+    for the design study of ``game calibrate --rstd`` only (the RTL is built from spec.json's)."""
+    name = name.lower()
+    return _derive(name, raw()["presets"][name], f_rstd=f_rstd)
 
 
 @lru_cache(maxsize=None)
@@ -246,16 +276,16 @@ _TABLE_ROWS = [
     ("bw_phi", "phi(u), unsigned"),
     ("f_phi", "phi fraction"),
     ("f_Phi", "Phi = phi0*phi1*phi2 fraction"),
-    ("sh_A", "A = round(W*R0*R1*R2 >> sh_A)"),
-    ("f_A", "A fraction"),
+    ("sh_A_max", "A = sat(round(W*R0*R1*R2 >> min(A_SHIFT, sh_A_max)), 32)"),
+    ("f_A", "A fraction at A_SHIFT = 0 (A_SHIFT = a: f_A - a)"),
     ("bw_g", "g, unsigned"),
     ("f_g", "g fraction (reset value; Eq. 10 by calibration)"),
-    ("sh_g", "g = round(A*Phi >> sh_g): reset value; the PS sets it per pass"),
+    ("sh_g", "g = round(A*Phi >> sh_g): reset value (at A_SHIFT = sh_A_max); the PS sets it per pass"),
     ("sh_g_max", "largest legal sh_g (G_SHIFT register range 0..sh_g_max)"),
     ("bw_s", "s = sum g, unsigned"),
     ("bw_r", "r, unsigned (fraction bw_r)"),
     ("r_one", "r code for 1 (K-means one-hot, EM saturation)"),
-    ("bw_dist", "K-means squared distance, unsigned"),
+    ("bw_dist", "K-means squared distance (per-axis scaled), unsigned"),
     ("acc_eta", "eta accumulator bits (N <= 2^20)"),
     ("acc_rho", "rho accumulator bits, signed"),
     ("acc_tau", "tau accumulator bits"),
@@ -282,8 +312,9 @@ def verilog_header(name: str | None = None) -> str:
         raise ValueError("the float preset has no RTL")
     keys = [
         "bw_z", "bw_pi", "bw_mu", "bw_rstd", "bw_g", "bw_r", "bw_u", "f_u", "bw_phi", "bw_Phi",
-        "bw_A", "bw_s", "bw_recip", "sh_mu", "f_rstd", "sh_u", "sh_lut", "sh_A", "sh_g", "sh_g_max", "r_one",
+        "bw_A", "bw_s", "bw_recip", "sh_mu", "f_rstd", "sh_u", "sh_lut", "sh_A_max", "sh_g", "sh_g_max", "r_one",
         "bw_d", "bw_dist", "acc_eta", "acc_rho", "acc_tau", "sh_tau", "lut_size", "log2_n_max", "k_max",
+        "axis_shift_max",
     ]
     out = [f"// Generated by `game spec --verilog {p.name}` from pymodel/spec.json: do not edit.",
            f"// Preset {p.name}: {p.paper}"]
@@ -332,17 +363,17 @@ def phi_lut_verilog(name: str | None = None) -> str:
 _RTL_PARAM = {
     "BW_Z": "bw_z", "BW_MU": "bw_mu", "BW_RSTD": "bw_rstd", "BW_PI": "bw_pi", "BW_G": "bw_g",
     "BW_DIST": "bw_dist", "BW_R": "bw_r", "BW_S": "bw_s", "SH_MU": "sh_mu", "SH_U": "sh_u",
-    "SH_LUT": "sh_lut", "SH_A": "sh_A", "SH_TAU": "sh_tau", "ACC_ETA": "acc_eta", "ACC_RHO": "acc_rho",
+    "SH_LUT": "sh_lut", "SH_A_MAX": "sh_A_max", "SH_TAU": "sh_tau", "ACC_ETA": "acc_eta", "ACC_RHO": "acc_rho",
     "ACC_TAU": "acc_tau",
 }
 RTL_MODULE_PARAMS = {
-    "calprob": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "SH_MU", "SH_U", "SH_LUT", "SH_A"],
+    "calprob": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "SH_MU", "SH_U", "SH_LUT", "SH_A_MAX"],
     "allocate_resp": ["BW_G", "BW_DIST", "BW_R", "BW_S"],
     "collect_stat": ["BW_Z", "BW_R", "SH_TAU", "ACC_ETA", "ACC_RHO", "ACC_TAU", "CNT_WIDTH"],
     "kmem_core": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "BW_R", "BW_S", "SH_MU", "SH_U",
-                  "SH_LUT", "SH_A", "SH_TAU", "ACC_ETA", "ACC_RHO", "ACC_TAU", "CNT_WIDTH"],
+                  "SH_LUT", "SH_A_MAX", "SH_TAU", "ACC_ETA", "ACC_RHO", "ACC_TAU", "CNT_WIDTH"],
     "kmem_top": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "BW_R", "BW_S", "SH_MU", "SH_U",
-                 "SH_LUT", "SH_A", "SH_TAU", "ACC_ETA", "ACC_RHO", "ACC_TAU", "LOG2_N_MAX"],
+                 "SH_LUT", "SH_A_MAX", "SH_TAU", "ACC_ETA", "ACC_RHO", "ACC_TAU", "LOG2_N_MAX"],
     "point_unpack": ["BW_Z", "EB", "N_WIDTH"],
     "param_load": ["BW_MU", "BW_RSTD", "BW_PI", "EB"],
 }

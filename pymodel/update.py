@@ -9,7 +9,11 @@ Rules (docs/numerics.md, "UpdateParam"):
   it keeps its previous mean and variance and gets weight 0;
 - pi_k = n_k / sum_j n_j over non-empty components (dropped points do not count);
 - mu_k = rho_k / eta_k;  var_k = tau_k / eta_k - mu_k^2 (= (tau eta - rho^2) / eta^2);
-- var_k = max(var_k, 0) + reg (reg is the variance regularisation, scikit-learn's reg_covar).
+- var_k = max(var_k, 0) + reg (reg is the variance regularisation, scikit-learn's reg_covar);
+- var_k = max(var_k, floor): the variance floor, per axis. The fixed-point PS sets it to the
+  smallest variance the parameter block can express (RStd's largest code, docs/numerics.md
+  section 8), so the map never claims a precision the hardware did not evaluate; the float
+  reference has none unless asked (``game fit --var-floor``).
 """
 
 from __future__ import annotations
@@ -44,9 +48,12 @@ def update_params(
     prev: Params,
     *,
     unit: float = 1.0,
-    reg: float = 0.0,
+    reg: float | np.ndarray = 0.0,
+    floor: float | np.ndarray = 0.0,
 ) -> tuple[Params, np.ndarray]:
-    """Return the next parameters and the boolean mask of empty components."""
+    """Return the next parameters and the boolean mask of empty components.
+
+    ``reg`` and ``floor`` are scalars or (3,) per-axis values in the caller's unit squared."""
     eta = np.asarray(eta, np.float64)
     rho = np.asarray(rho, np.float64)
     tau = np.asarray(tau, np.float64)
@@ -58,7 +65,7 @@ def update_params(
     if np.any(live):
         e = eta[live][:, None]
         mu[live] = rho[live] / e
-        var[live] = np.maximum(tau[live] / e - mu[live] ** 2, 0.0) + reg
+        var[live] = np.maximum(np.maximum(tau[live] / e - mu[live] ** 2, 0.0) + reg, floor)
     pi = np.zeros_like(mass)
     tot = mass[live].sum()
     if tot > 0:

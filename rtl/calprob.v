@@ -11,8 +11,11 @@
  * bits) is that value. The 3 * K_MAX phi look-ups (three per PE) are served
  * by ceil(3 * K_MAX / 2) dual-port ROMs (gen_phi_rom[r], rtl/phi_rom.v: one
  * block RAM each), look-ups 2r and 2r + 1 on ROM r.
- * A = sat(rnd(w * rstd0 * rstd1 * rstd2, SH_A), 32) is formed here when the
- * parameters are written (param_wr_*), not per point, and stored in the PE.
+ * A = sat(rnd(w * rstd0 * rstd1 * rstd2, min(a_shift, SH_A_MAX)), 32) is formed
+ * here when the parameters are written (param_wr_*), not per point, and stored
+ * in the PE; a_shift (A_SHIFT) must be stable while they are written.
+ * In K-means mode axis j's squared difference is shifted left by 2 * km_shift[j]
+ * (KM_SHIFT: every axis in the finest axis' unit, docs/numerics.md section 5).
  * Parameters may be written only while no point is in the pipeline (the core
  * guarantees it). Components k >= k_active produce words that AllocateResp
  * ignores.
@@ -36,16 +39,19 @@ module calprob #
     parameter SH_U = -4,
     // LUT index = u >> SH_LUT
     parameter SH_LUT = 5,
-    // A = rnd(w * r0 * r1 * r2, SH_A)
-    parameter SH_A = 0
+    // A = rnd(w * r0 * r1 * r2, min(a_shift, SH_A_MAX)); SH_A_MAX = max(0, BW_PI + 3 * BW_RSTD - 32)
+    parameter SH_A_MAX = 0
 )
 (
     input  wire                    clk,
     input  wire                    rst,
 
-    // 0: EM, 1: K-means; and the g shift (G_SHIFT, 0..47) of this pass
+    // 0: EM, 1: K-means; the g shift (G_SHIFT, 0..47), the A shift (A_SHIFT) and the
+    // per-axis K-means scale (KM_SHIFT: x [1:0], y [3:2], z [5:4]) of this pass
     input  wire                    alg,
     input  wire [5:0]              g_shift,
+    input  wire [5:0]              a_shift,
+    input  wire [5:0]              km_shift,
 
     /*
      * Parameter write port
@@ -89,6 +95,10 @@ initial begin
         $error("bad parameters (instance %m)");
         $finish;
     end
+    if (SH_A_MAX != (BW_AF > BW_A ? BW_AF - BW_A : 0)) begin
+        $error("SH_A_MAX must be max(0, BW_PI + 3 * BW_RSTD - %0d) (instance %m)", BW_A);
+        $finish;
+    end
 end
 
 // ---------------------------------------------------------------- pipeline control
@@ -109,11 +119,11 @@ always @(posedge clk) begin
     end
 end
 
-// amplitude of the parameters being written
+// amplitude of the parameters being written: the exact product, rounded by the A shift, saturated
 wire [BW_AF-1:0] a_full = BW_AF'(param_wr_w) * BW_AF'(param_wr_rstd[0 +: BW_RSTD])
                         * BW_AF'(param_wr_rstd[BW_RSTD +: BW_RSTD]) * BW_AF'(param_wr_rstd[2*BW_RSTD +: BW_RSTD]);
-wire [BW_AF:0] a_rnd = SH_A > 0 ? ({1'b0, a_full} + ((BW_AF+1)'(1) << (SH_A > 0 ? SH_A - 1 : 0))) >> SH_A
-                                : {1'b0, a_full};
+wire [5:0] a_sh = a_shift > 6'(SH_A_MAX) ? 6'(SH_A_MAX) : a_shift;
+wire [BW_AF:0] a_rnd = ({1'b0, a_full} + ((BW_AF+1)'(1) << a_sh >> 1)) >> a_sh;
 wire [BW_A-1:0] a_new = a_rnd > (BW_AF+1)'({BW_A{1'b1}}) ? {BW_A{1'b1}} : a_rnd[BW_A-1:0];
 
 // ---------------------------------------------------------------- processing elements
@@ -142,6 +152,7 @@ generate
             .advance(advance),
             .alg(alg),
             .g_shift(g_shift),
+            .km_shift(km_shift),
             .wr_en(param_wr_en && param_wr_k == KIW'(k)),
             .wr_mu(param_wr_mu),
             .wr_rstd(param_wr_rstd),

@@ -10,7 +10,7 @@
  *   d[j]  = z[j] - (mu[j] << SH_MU)
  *   EM:  u[j] = sat(rnd(|d[j]| * rstd[j], SH_U), 15 bits); phi[j] = PHI[u[j] >> SH_LUT]
  *        Phi = rnd(rnd(phi0 * phi1, 16) * phi2, 16); g = sat(rnd(A * Phi, g_shift), BW_G)
- *   Km:  D = sum_j d[j]^2 (exact)
+ *   Km:  D = sum_j d[j]^2 << 2 km_shift[j] (exact: every axis in the finest axis' unit)
  * and the output word (BW_V bits) is g (alg = 0) or D (alg = 1).
  * The |d| product of stage 2 is shared: its second operand is rstd (EM) or |d|
  * (K-means), so each axis needs one multiplier for both modes.
@@ -49,9 +49,10 @@ module calprob_pe #
     input  wire                    clk,
     input  wire                    advance,
 
-    // 0: EM, 1: K-means; and the g shift of this pass
+    // 0: EM, 1: K-means; the g shift and the K-means axis scales (x [1:0], y [3:2], z [5:4]) of this pass
     input  wire                    alg,
     input  wire [5:0]              g_shift,
+    input  wire [5:0]              km_shift,
 
     // parameter write
     input  wire                    wr_en,
@@ -143,13 +144,17 @@ endgenerate
 wire [2*PHI_BW-1:0] t_full = phi4[0] * phi4[1];
 wire [2*PHI_BW-1:0] big_full = t5 * phi2_5;
 wire [BW_A+PHI_BW-1:0] g_prod = a_reg * big6;
+// K-means: each axis' d^2 in the finest axis' unit (BW_DIST leaves 2 * 3 bits for the scale)
+wire [BW_DIST-1:0] dsq0 = BW_DIST'(m2[0]) << {km_shift[1:0], 1'b0};
+wire [BW_DIST-1:0] dsq1 = BW_DIST'(m2[1]) << {km_shift[3:2], 1'b0};
+wire [BW_DIST-1:0] dsq2 = BW_DIST'(m2[2]) << {km_shift[5:4], 1'b0};
 wire [BW_A+PHI_BW:0] g_rnd = ({1'b0, gf7} + ((BW_A+PHI_BW+1)'(1) << g_shift >> 1)) >> g_shift;
 wire [BW_G-1:0] g8 = g_rnd > (BW_A+PHI_BW+1)'({BW_G{1'b1}}) ? {BW_G{1'b1}} : g_rnd[BW_G-1:0];
 localparam [2*PHI_BW-1:0] PHI_HALF = (2*PHI_BW)'(1) << (PHI_BW - 1);
 
 always @(posedge clk) begin
     if (advance) begin
-        dist3 <= BW_DIST'(m2[0]) + BW_DIST'(m2[1]) + BW_DIST'(m2[2]);
+        dist3 <= dsq0 + dsq1 + dsq2;
         dist4 <= dist3;
         t5 <= PHI_BW'((t_full + PHI_HALF) >> PHI_BW);
         phi2_5 <= phi4[2];

@@ -10,7 +10,8 @@
  * One point stream in (tlast on the last point of a pass), one statistics
  * stream out (the statistics block of docs/numerics.md section 9, 64-bit words,
  * tlast on the last), a parameter write port, and the per-pass settings alg
- * (0 EM, 1 K-means), k_active (1..K_MAX) and g_shift (G_SHIFT). The settings
+ * (0 EM, 1 K-means), k_active (1..K_MAX), g_shift (G_SHIFT), a_shift (A_SHIFT)
+ * and km_shift (KM_SHIFT). The settings
  * and the parameters must not change while a pass is in flight.
  * Throughput: one point per clock. A pass of N points with no stalls ends
  * (last statistics word taken) N - 1 + LATENCY + 2 + (k_active + 1) * 8 cycles
@@ -31,7 +32,7 @@ module kmem_core #
     parameter SH_MU = 0,
     parameter SH_U = -4,
     parameter SH_LUT = 5,
-    parameter SH_A = 0,
+    parameter SH_A_MAX = 0,
     parameter SH_TAU = 0,
     parameter ACC_ETA = 28,
     parameter ACC_RHO = 36,
@@ -45,6 +46,8 @@ module kmem_core #
     input  wire                    alg,
     input  wire [KW-1:0]           k_active,
     input  wire [5:0]              g_shift,
+    input  wire [5:0]              a_shift,
+    input  wire [5:0]              km_shift,
 
     /*
      * Parameter write port
@@ -88,9 +91,9 @@ wire cp_last, cp_valid, ar_ready;
 
 calprob #(
     .K_MAX(K_MAX), .BW_Z(BW_Z), .BW_MU(BW_MU), .BW_RSTD(BW_RSTD), .BW_PI(BW_PI), .BW_G(BW_G),
-    .BW_DIST(BW_DIST), .SH_MU(SH_MU), .SH_U(SH_U), .SH_LUT(SH_LUT), .SH_A(SH_A)
+    .BW_DIST(BW_DIST), .SH_MU(SH_MU), .SH_U(SH_U), .SH_LUT(SH_LUT), .SH_A_MAX(SH_A_MAX)
 ) calprob_inst (
-    .clk(clk), .rst(rst), .alg(alg), .g_shift(g_shift),
+    .clk(clk), .rst(rst), .alg(alg), .g_shift(g_shift), .a_shift(a_shift), .km_shift(km_shift),
     .param_wr_en(param_wr_en), .param_wr_k(param_wr_k), .param_wr_mu(param_wr_mu),
     .param_wr_rstd(param_wr_rstd), .param_wr_w(param_wr_w),
     .s_axis_tdata(s_axis_tdata), .s_axis_tlast(s_axis_tlast),

@@ -70,6 +70,8 @@ module kmem_regs #
     output wire [31:0]                 n,
     output wire [15:0]                 k,
     output wire [5:0]                  g_shift,
+    output wire [5:0]                  a_shift,
+    output wire [5:0]                  km_shift,
     output wire [63:0]                 pts_addr,
     output wire [63:0]                 par_addr,
     output wire [63:0]                 stat_addr,
@@ -102,7 +104,7 @@ localparam [1:0] RESP_OKAY = 2'b00, RESP_SLVERR = 2'b10, RESP_DECERR = 2'b11;
 reg alg_reg, irq_en_reg;
 reg [31:0] n_reg;
 reg [15:0] k_reg;
-reg [5:0] g_shift_reg;
+reg [5:0] g_shift_reg, a_shift_reg, km_shift_reg;
 reg [31:0] pts_lo_reg, pts_hi_reg, par_lo_reg, par_hi_reg, stat_lo_reg, stat_hi_reg;
 reg done_reg, err_cfg_reg, err_rd_reg, err_wr_reg, refused_reg;
 reg start_reg;
@@ -118,6 +120,8 @@ assign alg = alg_reg;
 assign n = n_reg;
 assign k = k_reg;
 assign g_shift = g_shift_reg;
+assign a_shift = a_shift_reg;
+assign km_shift = km_shift_reg;
 assign pts_addr = {pts_hi_reg, pts_lo_reg};
 assign par_addr = {par_hi_reg, par_lo_reg};
 assign stat_addr = {stat_hi_reg, stat_lo_reg};
@@ -144,8 +148,8 @@ endfunction
 reg [1:0] wresp;
 always @* begin
     case (waddr)
-        REG_CTRL, REG_N, REG_K, REG_G_SHIFT, REG_PTS_LO, REG_PTS_HI, REG_PAR_LO, REG_PAR_HI,
-        REG_STAT_LO, REG_STAT_HI: wresp = busy_now ? RESP_SLVERR : RESP_OKAY;
+        REG_CTRL, REG_N, REG_K, REG_G_SHIFT, REG_A_SHIFT, REG_KM_SHIFT, REG_PTS_LO, REG_PTS_HI,
+        REG_PAR_LO, REG_PAR_HI, REG_STAT_LO, REG_STAT_HI: wresp = busy_now ? RESP_SLVERR : RESP_OKAY;
         REG_STATUS: wresp = RESP_OKAY;
         REG_ID, REG_VERSION, REG_CONFIG0, REG_CONFIG1, REG_CYCLES, REG_DROPPED: wresp = RESP_SLVERR;
         default: wresp = RESP_DECERR;
@@ -177,6 +181,8 @@ always @(posedge clk) begin
             REG_N: n_reg <= merge(n_reg, s_axil_wdata, wmask);
             REG_K: k_reg <= 16'(merge({16'd0, k_reg}, s_axil_wdata, wmask));
             REG_G_SHIFT: g_shift_reg <= 6'(merge({26'd0, g_shift_reg}, s_axil_wdata, wmask));
+            REG_A_SHIFT: a_shift_reg <= 6'(merge({26'd0, a_shift_reg}, s_axil_wdata, wmask));
+            REG_KM_SHIFT: km_shift_reg <= 6'(merge({26'd0, km_shift_reg}, s_axil_wdata, wmask));
             REG_PTS_LO: pts_lo_reg <= merge(pts_lo_reg, s_axil_wdata, wmask);
             REG_PTS_HI: pts_hi_reg <= merge(pts_hi_reg, s_axil_wdata, wmask);
             REG_PAR_LO: par_lo_reg <= merge(par_lo_reg, s_axil_wdata, wmask);
@@ -218,6 +224,8 @@ always @(posedge clk) begin
         n_reg <= 32'd0;
         k_reg <= 16'd0;
         g_shift_reg <= 6'd0;
+        a_shift_reg <= 6'd0;
+        km_shift_reg <= 6'd0;
         pts_lo_reg <= 32'd0;
         pts_hi_reg <= 32'd0;
         par_lo_reg <= 32'd0;
@@ -281,6 +289,8 @@ always @* begin
         REG_N: rword = n_reg;
         REG_K: rword = {16'd0, k_reg};
         REG_G_SHIFT: rword = {26'd0, g_shift_reg};
+        REG_A_SHIFT: rword = {26'd0, a_shift_reg};
+        REG_KM_SHIFT: rword = {26'd0, km_shift_reg};
         REG_PTS_LO: rword = pts_lo_reg;
         REG_PTS_HI: rword = pts_hi_reg;
         REG_PAR_LO: rword = par_lo_reg;

@@ -2,8 +2,8 @@
 // Register map of kmem_top; docs/registers.md describes it.
 localparam integer REGS_ADDR_WIDTH = 8;
 localparam [31:0] REGS_ID_VALUE = 32'h47414d45;
-localparam [7:0] REGS_IP_REVISION = 8'd1;
-localparam [7:0] REGS_SPEC_VERSION = 8'd1;
+localparam [7:0] REGS_IP_REVISION = 8'd2;
+localparam [7:0] REGS_SPEC_VERSION = 8'd2;
 localparam [7:0] REG_ID = 8'h00;
 localparam [7:0] REG_VERSION = 8'h04;
 localparam integer VERSION_SPEC = 0;
@@ -58,3 +58,13 @@ localparam [7:0] REG_STAT_LO = 8'h34;
 localparam [7:0] REG_STAT_HI = 8'h38;
 localparam [7:0] REG_CYCLES = 8'h3c;
 localparam [7:0] REG_DROPPED = 8'h40;
+localparam [7:0] REG_A_SHIFT = 8'h44;
+localparam integer A_SHIFT_A_SHIFT = 0;
+localparam integer A_SHIFT_A_SHIFT_W = 6;
+localparam [7:0] REG_KM_SHIFT = 8'h48;
+localparam integer KM_SHIFT_X = 0;
+localparam integer KM_SHIFT_X_W = 2;
+localparam integer KM_SHIFT_Y = 2;
+localparam integer KM_SHIFT_Y_W = 2;
+localparam integer KM_SHIFT_Z = 4;
+localparam integer KM_SHIFT_Z_W = 2;

@@ -42,7 +42,7 @@ module kmem_top #
     parameter SH_MU = 0,
     parameter SH_U = -4,
     parameter SH_LUT = 5,
-    parameter SH_A = 0,
+    parameter SH_A_MAX = 0,
     parameter SH_TAU = 0,
     parameter ACC_ETA = 28,
     parameter ACC_RHO = 36,
@@ -149,7 +149,7 @@ end
 wire start, alg, reg_irq;
 wire [31:0] n_cfg;
 wire [15:0] k_cfg;
-wire [5:0] g_shift;
+wire [5:0] g_shift, a_shift, km_shift;
 wire [63:0] pts_addr, par_addr, stat_addr;
 reg busy_reg, pass_begin_reg, pass_end_reg, err_cfg_reg, err_rd_reg, err_wr_reg;
 reg [31:0] cycles_reg, dropped_reg;
@@ -167,7 +167,7 @@ kmem_regs #(
     .s_axil_arprot(s_axil_arprot), .s_axil_arvalid(s_axil_arvalid), .s_axil_arready(s_axil_arready),
     .s_axil_rdata(s_axil_rdata), .s_axil_rresp(s_axil_rresp), .s_axil_rvalid(s_axil_rvalid),
     .s_axil_rready(s_axil_rready),
-    .start(start), .alg(alg), .n(n_cfg), .k(k_cfg), .g_shift(g_shift),
+    .start(start), .alg(alg), .n(n_cfg), .k(k_cfg), .g_shift(g_shift), .a_shift(a_shift), .km_shift(km_shift),
     .pts_addr(pts_addr), .par_addr(par_addr), .stat_addr(stat_addr), .irq(reg_irq),
     .busy(busy_reg), .pass_begin(pass_begin_reg), .pass_end(pass_end_reg),
     .err_cfg(err_cfg_reg), .err_rd(err_rd_reg), .err_wr(err_wr_reg),
@@ -355,10 +355,11 @@ point_unpack #(
 // ---------------------------------------------------------------- core
 kmem_core #(
     .K_MAX(K_MAX), .BW_Z(BW_Z), .BW_MU(BW_MU), .BW_RSTD(BW_RSTD), .BW_PI(BW_PI), .BW_G(BW_G),
-    .BW_DIST(BW_DIST), .BW_R(BW_R), .BW_S(BW_S), .SH_MU(SH_MU), .SH_U(SH_U), .SH_LUT(SH_LUT), .SH_A(SH_A),
-    .SH_TAU(SH_TAU), .ACC_ETA(ACC_ETA), .ACC_RHO(ACC_RHO), .ACC_TAU(ACC_TAU), .CNT_WIDTH(NW)
+    .BW_DIST(BW_DIST), .BW_R(BW_R), .BW_S(BW_S), .SH_MU(SH_MU), .SH_U(SH_U), .SH_LUT(SH_LUT),
+    .SH_A_MAX(SH_A_MAX), .SH_TAU(SH_TAU), .ACC_ETA(ACC_ETA), .ACC_RHO(ACC_RHO), .ACC_TAU(ACC_TAU), .CNT_WIDTH(NW)
 ) core_inst (
-    .clk(clk), .rst(dp_rst), .alg(alg), .k_active(k_active), .g_shift(g_shift),
+    .clk(clk), .rst(dp_rst), .alg(alg), .k_active(k_active), .g_shift(g_shift), .a_shift(a_shift),
+    .km_shift(km_shift),
     .param_wr_en(param_wr_en), .param_wr_k(param_wr_k), .param_wr_mu(param_wr_mu),
     .param_wr_rstd(param_wr_rstd), .param_wr_w(param_wr_w),
     .s_axis_tdata(pt_data), .s_axis_tlast(pt_last), .s_axis_tvalid(pt_valid), .s_axis_tready(pt_ready),

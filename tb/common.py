@@ -77,7 +77,8 @@ async def edges_until(dut, prefix: str, n: int) -> tuple[int, int]:
 # ------------------------------------------------------------------ datapath stimulus (numerics presets)
 def random_params(pr, rng, k):
     """FixedParams for k components of preset pr: sigmas from half a unit to 40 units of an 8-bit
-    grid, component 0 at the top of every range, component 1 at the bottom with w = 0."""
+    grid, component 0 at the top of every range, component 1 at the bottom with w = 0; A_SHIFT
+    anywhere up to 2 beyond sh_A_max (the IP clamps it) and KM_SHIFT anywhere in its range."""
     from pymodel import fixed
 
     lo, hi = -(1 << (pr.bw_mu - 1)), (1 << (pr.bw_mu - 1)) - 1
@@ -88,9 +89,22 @@ def random_params(pr, rng, k):
     mu[0], rstd[0], w[0] = hi, pr.rstd_max, pr.w_max  # extremes
     if k > 1:
         mu[1], rstd[1], w[1] = lo, 1, 0
-    fp = fixed.FixedParams(mu=mu, rstd=rstd, w=w)
-    fp.g_frac = fixed.choose_g_frac(pr, fp) if np.any(w) else pr.f_g
+    km = tuple(int(v) for v in rng.integers(0, pr.axis_shift_max + 1, 3))
+    fp = fixed.FixedParams(mu=mu, rstd=rstd, w=w, a_shift=int(rng.integers(0, pr.sh_A_max + 3)), km_shift=km)
+    fp.g_frac = fixed.choose_g_frac(pr, fp)
     return fp
+
+
+def drive_pass_settings(dut, pr, fp, alg: str) -> None:
+    """Drive g_shift, a_shift and km_shift of a datapath module from the register values the PS
+    would write (pymodel.fixed.pass_registers). a_shift must be set before the parameters are
+    written: A is formed then."""
+    from pymodel import fixed
+
+    regs = fixed.pass_registers(pr, fp, alg)
+    dut.g_shift.value = regs["G_SHIFT"]
+    dut.a_shift.value = regs["A_SHIFT"]
+    dut.km_shift.value = regs["KM_SHIFT"]
 
 
 def random_points(pr, rng, n, fp):

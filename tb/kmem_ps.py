@@ -203,9 +203,12 @@ class KmemPS:
         return layout.unpack_stats(self.ddr.dump(self.bufs.stat, self.pr.stats_block_bytes(k)), k)
 
     # -------------------------------------------------------------- passes
-    async def program(self, n: int, k: int, g_shift: int) -> None:
+    async def program(self, n: int, k: int, shifts: dict | None = None) -> None:
+        """N, K, the pass settings (G_SHIFT, A_SHIFT, KM_SHIFT: pymodel.fixed.pass_registers; 0 if
+        not given) and the three base addresses."""
         b = self.bufs
-        await self.write_regs(N=n, K=k, G_SHIFT=g_shift)
+        shifts = shifts or {"G_SHIFT": 0, "A_SHIFT": 0, "KM_SHIFT": 0}
+        await self.write_regs(N=n, K=k, **shifts)
         await self.write_addr("PTS", b.pts)
         await self.write_addr("PAR", b.par)
         await self.write_addr("STAT", b.stat)
@@ -246,7 +249,7 @@ class KmemPS:
         if load_points:
             self.load_points(z)
         self.load_params(fp)
-        await self.program(n, k, fixed.g_shift(self.pr, fp) if alg == 0 else 0)
+        await self.program(n, k, fixed.pass_registers(self.pr, fp, "km" if alg else "em"))
         resp = await self.start(alg, irq=irq)
         if resp != AxiResp.OKAY:
             raise AssertionError(f"START answered {resp.name}")

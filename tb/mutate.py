@@ -53,6 +53,16 @@ MUTATIONS = [
     ("ROM ignores its enable", "rtl/phi_rom.v", "    if (en) begin", "    if (1'b1) begin", icarus("tb/phi_rom")),
     ("one phi table entry wrong", "rtl/phi_lut.vh",
      "phi_mem[100] = 16'd15239;", "phi_mem[100] = 16'd15238;", icarus("tb/phi_rom")),
+    # the run-time pass settings of the numerics (A_SHIFT, KM_SHIFT)
+    ("A shift not clamped to SH_A_MAX", "rtl/calprob.v",
+     "wire [5:0] a_sh = a_shift > 6'(SH_A_MAX) ? 6'(SH_A_MAX) : a_shift;", "wire [5:0] a_sh = a_shift;",
+     icarus("tb/calprob")),
+    ("K-means y scaled by x's KM_SHIFT", "rtl/calprob_pe.v",
+     "BW_DIST'(m2[1]) << {km_shift[3:2], 1'b0};", "BW_DIST'(m2[1]) << {km_shift[1:0], 1'b0};",
+     icarus("tb/calprob")),
+    ("A_SHIFT register never written", "rtl/kmem_regs.v",
+     "REG_A_SHIFT: a_shift_reg <= 6'(merge({26'd0, a_shift_reg}, s_axil_wdata, wmask));", "",
+     icarus("tb/kmem_regs")),
 ]
 
 

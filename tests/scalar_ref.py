@@ -26,9 +26,10 @@ def phi_entry(p, i: int) -> int:
     return min(v, (1 << p.bw_phi) - 1)
 
 
-def g_one(p, z, mu, rstd, w, g_frac) -> int:
+def g_one(p, z, mu, rstd, w, g_frac, a_shift) -> int:
+    a_sh = min(a_shift, p.sh_A_max)  # the IP clamps A_SHIFT
     a_full = w * rstd[0] * rstd[1] * rstd[2]
-    A = min(rnd(a_full, p.sh_A) if p.sh_A > 0 else a_full, (1 << p.bw_A) - 1)
+    A = min(rnd(a_full, a_sh), (1 << p.bw_A) - 1)
     phis = []
     for d in range(3):
         diff = z[d] - (mu[d] << p.sh_mu)
@@ -37,7 +38,7 @@ def g_one(p, z, mu, rstd, w, g_frac) -> int:
         phis.append(phi_entry(p, u >> (p.f_u - p.lut_index_frac)))
     t = rnd(phis[0] * phis[1], p.bw_phi)
     Phi = rnd(t * phis[2], p.bw_phi)
-    return min(rnd(A * Phi, p.f_A + p.f_Phi - g_frac), (1 << p.bw_g) - 1)
+    return min(rnd(A * Phi, p.f_A - a_sh + p.f_Phi - g_frac), (1 << p.bw_g) - 1)
 
 
 def resp_em(p, gs):
@@ -53,10 +54,11 @@ def resp_em(p, gs):
     return out, False
 
 
-def resp_km(p, z, mus):
+def resp_km(p, z, mus, km_shift):
     best, best_d = None, None
     for k, mu in enumerate(mus):
-        dist = sum((z[d] - (mu[d] << p.sh_mu)) ** 2 for d in range(3))
+        # each axis' squared difference in the finest axis' unit: times 4^KM_SHIFT
+        dist = sum((z[d] - (mu[d] << p.sh_mu)) ** 2 * 4 ** km_shift[d] for d in range(3))
         if best_d is None or dist < best_d:
             best, best_d = k, dist
     r = [0] * len(mus)
@@ -64,8 +66,9 @@ def resp_km(p, z, mus):
     return r
 
 
-def run_pass(p, zs, mus, rstds, ws, alg, g_frac=None):
+def run_pass(p, zs, mus, rstds, ws, alg, g_frac=None, a_shift=None, km_shift=(0, 0, 0)):
     g_frac = p.f_g if g_frac is None else g_frac
+    a_shift = p.sh_A_max if a_shift is None else a_shift
     k = len(mus)
     eta = [0] * k
     rho = [[0, 0, 0] for _ in range(k)]
@@ -73,11 +76,11 @@ def run_pass(p, zs, mus, rstds, ws, alg, g_frac=None):
     dropped = 0
     for z in zs:
         if alg == "em":
-            gs = [g_one(p, z, mus[j], rstds[j], ws[j], g_frac) for j in range(k)]
+            gs = [g_one(p, z, mus[j], rstds[j], ws[j], g_frac, a_shift) for j in range(k)]
             r, drop = resp_em(p, gs)
             dropped += drop
         else:
-            r = resp_km(p, z, mus)
+            r = resp_km(p, z, mus, km_shift)
         for j in range(k):
             eta[j] += r[j]
             for d in range(3):

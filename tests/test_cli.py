@@ -112,7 +112,7 @@ def test_variance_floor_reaches_update_param(tmp_path, capsys):
         assert rc == 0
         var = io.read_gmm(m).var
         assert var.min() >= 0.04 * (1 - 1e-9), backend
-        assert json.loads(r.read_text())["var_floor_m2"] == 0.04
+        assert json.loads(r.read_text())["var_floor_m2"] == [0.04] * 3  # per axis
 
 
 def test_console_script_exit_status(tmp_path):
@@ -135,3 +135,41 @@ def test_report_values_are_measured(tmp_path, capsys):
     pts = scenes.load_scene("blobs", n_target=2000)
     ll = float_ref.loglik(pts, io.read_gmm(m))
     assert np.isclose(ll, json.loads(r.read_text())["final_loglik"], atol=1e-6)
+
+
+def _wide_range_cloud(path):
+    """A dense 1 mm cluster beside sparse points spread over 10 km (issue #11's hostile cloud)."""
+    rng = np.random.default_rng(7)
+    dense = rng.normal(0.0, 0.001, size=(3000, 3))
+    far = rng.uniform(-5000.0, 5000.0, size=(60, 3))
+    np.savetxt(path, np.vstack([dense, far]), fmt="%.6f")
+
+
+def test_wide_range_cloud_warns_and_strict_refuses(tmp_path, capsys):
+    cloud, m, r = tmp_path / "wide.xyz", tmp_path / "m.gmm", tmp_path / "r.json"
+    _wide_range_cloud(cloud)
+    args = ["fit", str(cloud), "--k", "8", "--km-iters", "2", "--em-iters", "3", "--out", str(m), "--report", str(r),
+            "--quiet"]
+    rc, _, err = run(args, capsys)
+    assert rc == 0
+    lines = [ln for ln in err.splitlines() if ln.startswith("game: warning:")]
+    assert any("too coarse" in ln for ln in lines), err
+    assert len(lines) == len(json.loads(r.read_text())["warnings"])  # one line each, all in the report
+    rep = json.loads(r.read_text())
+    assert rep["grid_health"]["crowded_share"] > 0.9 and rep["warnings"]
+    m.unlink()
+    r.unlink()
+    rc, _, err = run([*args, "--strict"], capsys)
+    assert rc == 2 and "--strict" in err.splitlines()[-1]
+    assert not m.exists() and not r.exists()  # nothing written
+
+
+def test_real_frame_is_healthy(tmp_path, capsys, shared_data):
+    """A TUM depth frame: no warning (0 % crowded, under 1 % dropped), --strict passes."""
+    r = tmp_path / "r.json"
+    rc, _, err = run(["fit", "--scene", "tum-fr3", "--n", "6000", "--k", "32", "--km-iters", "3", "--em-iters", "5",
+                      "--strict", "--report", str(r), "--quiet"], capsys)
+    assert rc == 0, err
+    rep = json.loads(r.read_text())
+    assert rep["warnings"] == [] and rep["grid_health"]["crowded_share"] == 0.0
+    assert rep["z_saturated"] == 0 and len(rep["grid"]["fl"]) == 3

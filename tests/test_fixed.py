@@ -29,8 +29,11 @@ def random_params(pr, rng, k, extremes=True):
         rstd[3] = 1
         w[2] = pr.w_max
         w[3] = 0  # an inactive component
-    fp = fixed.FixedParams(mu=mu, rstd=rstd, w=w)
-    fp.g_frac = fixed.choose_g_frac(pr, fp) if w.any() else pr.f_g
+    # A_SHIFT beyond sh_A_max too (the IP clamps it); KM_SHIFT anywhere in its range
+    a_sh = int(rng.integers(0, pr.sh_A_max + 3))
+    km = tuple(int(v) for v in rng.integers(0, pr.axis_shift_max + 1, 3))
+    fp = fixed.FixedParams(mu=mu, rstd=rstd, w=w, a_shift=a_sh, km_shift=km)
+    fp.g_frac = fixed.choose_g_frac(pr, fp) if w.any() else fixed.g_frac_range(pr, fp)[1]
     return fp
 
 
@@ -62,7 +65,7 @@ def test_pass_matches_scalar_reference(name, alg, rng):
     z = random_points(pr, rng, 120, fp)
     got = fixed.run_pass(pr, z, fp, alg, chunk=37)
     eta, rho, tau, dropped = scalar_ref.run_pass(pr, z.tolist(), fp.mu.tolist(), fp.rstd.tolist(),
-                                                 fp.w.tolist(), alg, fp.g_frac)
+                                                 fp.w.tolist(), alg, fp.g_frac, fp.a_shift, fp.km_shift)
     want = fixed.Stats(eta=np.array(eta), rho=np.array(rho), tau=np.array(tau), dropped=dropped,
                        points=z.shape[0])
     assert got.equal(want), got.mismatches(want)[:10]
@@ -84,7 +87,7 @@ def test_intermediate_values_stay_in_their_widths(name, rng):
     assert r.min() >= 0 and r.max() <= pr.r_one
     assert np.array_equal(dropped, s == 0)
     assert np.all(r[dropped] == 0)
-    d = fixed.calprob_km(pr, z, fp.mu)
+    d = fixed.calprob_km(pr, z, fp.mu, (pr.axis_shift_max,) * 3)
     assert d.max() < 1 << pr.bw_dist
 
 
@@ -102,14 +105,17 @@ def test_responsibilities_sum_to_one(name, rng):
 def test_kmeans_is_exact_nearest_centre_of_quantized_points(room_small):
     pr = spec.preset("exp5")
     grid = Grid.fit(room_small, pr.bw_z)
+    assert len(set(grid.fl)) > 1, "the room's axes should get different steps (the case KM_SHIFT exists for)"
     z = grid.quantize_points(room_small)
     k = 32
     mu = z[(np.arange(k) * z.shape[0]) // k].copy()
     mu[5] = mu[4]  # a tie: index 4 must win
     mu[6] = [127, 127, 127]  # far from everything: equal-weight Gaussians would all underflow here
-    r = fixed.allocate_km(pr, fixed.calprob_km(pr, z, mu))
+    r = fixed.allocate_km(pr, fixed.calprob_km(pr, z, mu, grid.km_shift))
     lab = np.argmax(r, axis=1)
-    want = np.argmin(cdist(z.astype(float), mu.astype(float), "sqeuclidean"), axis=1)
+    # nearest in metres: the grid's own metre scale per axis, not its units
+    lsb = grid.lsb_m
+    want = np.argmin(cdist(z * lsb, mu * lsb, "sqeuclidean"), axis=1)
     assert np.array_equal(lab, want)
     assert not np.any(lab == 5)
     assert np.all(r.sum(axis=1) == pr.r_one)
@@ -163,8 +169,54 @@ def test_quantize_params_rules():
     assert q.w.tolist() == [255, 128, 1, 0]
     assert q.mu[0].tolist() == [0, -1, 127]  # round half up, saturate (the -0.6 rounds to -1)
     assert q.rstd[0].tolist() == [128, 255, 1]  # 2^7 / sigma, clamped to [1, 255]
-    lo, hi = fixed.g_frac_range(pr)
+    lo, hi = fixed.g_frac_range(pr, q)
     assert lo <= q.g_frac <= hi
+    assert q.a_shift == 0  # an 8-bit preset's exact product fits A's 32 bits
+
+
+@pytest.mark.parametrize("name", FIXED)
+def test_a_shift_is_the_smallest_that_does_not_saturate(name, rng):
+    pr = spec.preset(name)
+    fp = random_params(pr, rng, 12)
+    a = fixed.choose_a_shift(pr, fp)
+    live = [v for v, w in zip(fixed.amp_products(fp), fp.w, strict=True) if w > 0]
+    assert 0 <= a <= pr.sh_A_max
+    assert max(live) >> a < 1 << pr.bw_A  # nothing saturates
+    if a > 0:
+        assert max(live) >> (a - 1) >= 1 << pr.bw_A  # one less would
+    fp.a_shift = a
+    amp = fixed.amplitude(pr, fp)
+    assert amp.max() <= (1 << pr.bw_A) - 1 and amp[fp.w > 0].min() >= 0
+
+
+def test_broad_light_components_keep_their_amplitude():
+    """Exp2 (16-bit RStd, 64-bit product): a broad component of small weight beside a thin wall must
+    not round to A = 0, which a fixed shift of sh_A_max did (every point near it was then dropped)."""
+    pr = spec.preset("exp2")
+    sig = np.array([[4000.0] * 3, [40.0, 3000.0, 3000.0]])  # grid units: 6 % and 0.06 % of the grid
+    p = Params(pi=np.array([0.02, 0.98]), mu=np.zeros((2, 3)), var=sig**2)
+    q = fixed.quantize_params(pr, p)
+    assert q.a_shift < pr.sh_A_max
+    assert np.all(fixed.amplitude(pr, q) > 0)
+    fixed_shift = fixed.FixedParams(mu=q.mu, rstd=q.rstd, w=q.w, a_shift=pr.sh_A_max)
+    assert fixed.amplitude(pr, fixed_shift)[0] == 0  # what the old rule did
+
+
+@pytest.mark.parametrize("name", FIXED)
+def test_no_variance_below_one_cell_of_quantisation_noise(name):
+    """UpdateParam's floor (docs/numerics.md section 8): no variance below Delta^2 / 12 per axis, the
+    noise of a point known only to lie somewhere in its grid cell."""
+    pr = spec.preset(name)
+    pts = np.repeat(np.array([[0.0, 0.0, 0.0], [1.0, 0.5, 0.25], [2.0, 2.0, 2.0]]), 200, axis=0)
+    pts = pts + np.random.default_rng(1).normal(0, 1e-4, pts.shape) * np.array([1, 1, 0])  # z: flat
+    res = fixed.fit(pts, 3, name, 3, 4, track_ll=False)
+    floor = res.grid.lsb_m**2 / 12.0
+    assert res.extra["var_floor_m2"] == pytest.approx(floor.tolist())
+    assert np.all(res.params.var >= floor * (1 - 1e-12))
+    # the flat axis sits on the floor (or on reg_covar's 1e-6 m^2 where that is higher: 16-bit grids)
+    assert np.allclose(res.params.var[:, 2], np.maximum(floor[2], float_ref.REG_COVAR), rtol=1e-6)
+    other = fixed.fit(pts, 3, name, 3, 4, track_ll=False, floor_rule="rstd")
+    assert np.all(other.params.var >= fixed.yardstick_floor_m(pr, other.grid) * (1 - 1e-12))
 
 
 def test_wide_preset_tracks_float_closely():

@@ -55,8 +55,22 @@ def test_static_bounds_hold(name):
     dmax = (1 << (p.bw_z - 1)) + (((1 << (p.bw_mu - 1)) << p.sh_mu))
     assert dmax * p.rstd_max < 1 << 63
     assert ((1 << p.bw_A) - 1) * ((1 << p.bw_Phi) - 1) < 1 << 63
-    # K-means distance width
-    assert 3 * dmax * dmax < 1 << p.bw_dist
+    # K-means distance width: three terms, each scaled by up to 4^axis_shift_max (KM_SHIFT)
+    assert 3 * dmax * dmax * 4**p.axis_shift_max < 1 << p.bw_dist
+    # A: the exact product W R0 R1 R2, shifted by sh_A_max, fits bw_A bits (so A_SHIFT = sh_A_max never saturates)
+    assert (p.w_max * p.rstd_max**3 + ((1 << p.sh_A_max) >> 1)) >> p.sh_A_max < 1 << p.bw_A
+
+
+@pytest.mark.parametrize("name", sorted(TABLE_I))
+def test_rstd_spans_the_grid_down_to_sigma_min(name):
+    """RStd code 1 is sigma = half the grid (a quarter when RStd has fewer bits than z); the largest
+    code is sigma_min (docs/numerics.md section 2)."""
+    p = spec.preset(name)
+    broadest = 2.0 ** (p.bw_z - 1) if p.bw_rstd >= p.bw_z else 2.0 ** (p.bw_z - 2)
+    assert 2.0**p.f_rstd / 1 == broadest
+    assert p.sigma_min == pytest.approx(broadest / p.rstd_max)
+    if p.bw_rstd == p.bw_z:  # as many RStd bits as grid bits: half a grid unit
+        assert p.sigma_min == pytest.approx(0.5, rel=1e-2)
 
 
 def test_phi_lut_contents_match_the_gaussian():

@@ -14,6 +14,7 @@ from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
 from common import (
+    drive_pass_settings,
     edges_until,
     first_transfer,
     pack_rows,
@@ -45,15 +46,18 @@ class TB:
         self.dut.rst.value = 1
         self.dut.alg.value = 0
         self.dut.g_shift.value = self.pr.sh_g
+        self.dut.a_shift.value = 0
+        self.dut.km_shift.value = 0
         self.dut.param_wr_en.value = 0
         await ClockCycles(self.dut.clk, 3)
         self.dut.rst.value = 0
         await RisingEdge(self.dut.clk)
 
     async def load(self, fp: fixed.FixedParams):
+        """The pass settings (both modes' fields: this TB runs EM and K-means on one load), then the parameters."""
         pr, d = self.pr, self.dut
+        drive_pass_settings(d, pr, fp, "em")
         await write_params(d, pr, fp)
-        d.g_shift.value = fixed.g_shift(pr, fp)
         await RisingEdge(d.clk)
 
     async def run(self, z, fp, alg):
@@ -63,7 +67,7 @@ class TB:
         self.source.send_nowait(AxiStreamFrame(tdata=words))
         rx = await self.sink.recv()
         got = unpack_rows(rx.tdata, self.bw_v, self.k_max)
-        want = fixed.calprob_em(pr, z, fp) if alg == 0 else fixed.calprob_km(pr, z, fp.mu)
+        want = fixed.calprob_em(pr, z, fp) if alg == 0 else fixed.calprob_km(pr, z, fp.mu, fp.km_shift)
         bad = np.argwhere(got != want)
         assert bad.size == 0, f"{len(bad)} mismatches (alg {alg}), first (point, k, got, want): " + str(
             [(int(i), int(j), int(got[i, j]), int(want[i, j])) for i, j in bad[:5]])

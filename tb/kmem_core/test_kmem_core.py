@@ -4,6 +4,7 @@ throughput bound N - 1 + LATENCY + 2 + (K + 1) * 8 cycles."""
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from pathlib import Path
 
@@ -13,7 +14,16 @@ import pytest
 from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
-from common import edges_until, first_transfer, pack_rows, pause, random_params, random_points, write_params
+from common import (
+    drive_pass_settings,
+    edges_until,
+    first_transfer,
+    pack_rows,
+    pause,
+    random_params,
+    random_points,
+    write_params,
+)
 
 from pymodel import fixed, layout, scenes, spec
 from pymodel.quant import Grid
@@ -38,18 +48,20 @@ class TB:
         d.alg.value = 0
         d.k_active.value = self.k_max
         d.g_shift.value = self.pr.sh_g
+        d.a_shift.value = 0
+        d.km_shift.value = 0
         d.param_wr_en.value = 0
         await ClockCycles(d.clk, 3)
         d.rst.value = 0
         await RisingEdge(d.clk)
 
     async def load(self, fp, alg, k_active):
-        """What the parameter loader will do: one component per clock, then the pass settings."""
+        """What kmem_top does: the pass settings (registers), then the parameter loader, one component per clock."""
         pr, d = self.pr, self.dut
+        drive_pass_settings(d, pr, fp, "km" if alg else "em")
         await write_params(d, pr, fp)
         d.alg.value = alg
         d.k_active.value = k_active
-        d.g_shift.value = fixed.g_shift(pr, fp) if alg == 0 else 0
         await RisingEdge(d.clk)
 
     async def run_pass(self, z, fp, alg, k_active):
@@ -57,7 +69,7 @@ class TB:
         words = pack_rows(z, pr.bw_z)
         self.source.send_nowait(AxiStreamFrame(tdata=words))
         rx = await self.sink.recv()
-        act = fixed.FixedParams(mu=fp.mu[:k_active], rstd=fp.rstd[:k_active], w=fp.w[:k_active], g_frac=fp.g_frac)
+        act = dataclasses.replace(fp, mu=fp.mu[:k_active], rstd=fp.rstd[:k_active], w=fp.w[:k_active])
         st = fixed.run_pass(pr, z, act, "km" if alg else "em")
         want = [int(v) & MASK64 for v in np.frombuffer(layout.pack_stats(st), dtype="<i8")]
         got = list(rx.tdata)

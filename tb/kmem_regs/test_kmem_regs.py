@@ -18,8 +18,8 @@ from common import pause
 from pymodel import regmap
 
 HERE = Path(__file__).resolve().parent
-RW = {"N": 0xFFFFFFFF, "K": 0xFFFF, "G_SHIFT": 0x3F, "PTS_LO": 0xFFFFFFFF, "PTS_HI": 0xFFFFFFFF,
-      "PAR_LO": 0xFFFFFFFF, "PAR_HI": 0xFFFFFFFF, "STAT_LO": 0xFFFFFFFF, "STAT_HI": 0xFFFFFFFF}
+RW = {"N": 0xFFFFFFFF, "K": 0xFFFF, "G_SHIFT": 0x3F, "A_SHIFT": 0x3F, "KM_SHIFT": 0x3F, "PTS_LO": 0xFFFFFFFF,
+      "PTS_HI": 0xFFFFFFFF, "PAR_LO": 0xFFFFFFFF, "PAR_HI": 0xFFFFFFFF, "STAT_LO": 0xFFFFFFFF, "STAT_HI": 0xFFFFFFFF}
 RO = ["ID", "VERSION", "CONFIG0", "CONFIG1", "CYCLES", "DROPPED"]
 
 

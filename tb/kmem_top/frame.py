@@ -47,6 +47,7 @@ class HardwarePasses:
         tmp = self.passes / f".{i:04d}.npz"
         with tmp.open("wb") as f:
             np.savez(f, alg=alg, mu=hw.mu, rstd=hw.rstd, w=hw.w, g_frac=-1 if hw.g_frac is None else hw.g_frac,
+                     a_shift=-1 if hw.a_shift is None else hw.a_shift, km_shift=np.asarray(hw.km_shift),
                      eta=st.eta, rho=st.rho, tau=st.tau, dropped=st.dropped, points=st.points)
         tmp.rename(self.passes / f"{i:04d}.npz")  # the host sees whole files only
 
@@ -106,7 +107,7 @@ async def run_frame(dut):
         "n": n, "k": k, "preset": pr.name, "k_max": ps.k_max, "data_width": ps.beat * 8,
         "algs": res.algs, "loglik": res.loglik, "empty": res.empty, "dropped": res.dropped,
         "cycles": hwp.cycles,
-        "grid": {"offset": list(g.offset), "fl": g.fl, "bw": g.bw}, "z_saturated": res.extra["z_saturated"],
+        "grid": g.as_dict(), "extra": res.extra,
         "wall_s": {"frame": wall, "hw_passes": hwp.t_hw, "ps_other": wall - hwp.t_hw,
                    "idle_sim_cycles": idle_cycles, "idle_sim_s": t_idle},
     }

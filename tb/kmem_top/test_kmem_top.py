@@ -136,14 +136,14 @@ async def run_test_bad_config(dut):
         ("points run past the top", dict(PTS_LO=(top - 64) & 0xFFFFFFFF, PTS_HI=(top - 64) >> 32)),
     ]
     for what, regs in cases:
-        await tb.program(64, k_max, 0)
+        await tb.program(64, k_max)
         await tb.write_regs(**{**good, **regs})
         assert await tb.start(1) == AxiResp.OKAY
         status = await tb.wait_done(200)
         assert status & regmap.bit("STATUS", "ERR_CFG"), f"{what}: STATUS 0x{status:x}"
         assert not status & regmap.bit("STATUS", "BUSY")
         assert not tb.ddr.reads and not tb.ddr.writes, f"{what}: memory was accessed"
-    await tb.program(64, k_max, 0)
+    await tb.program(64, k_max)
     await tb.checked_pass(z, fp, 1, "after the bad configurations")
 
 
@@ -185,11 +185,12 @@ async def run_test_refused_while_busy(dut):
     await tb.reset()
     tb.load_points(z)
     tb.load_params(fp)
-    await tb.program(z.shape[0], k_max, 0)
+    await tb.program(z.shape[0], k_max, fixed.pass_registers(tb.pr, fp, "km"))
     assert await tb.start(1) == AxiResp.OKAY
     await ClockCycles(dut.clk, 20)
     assert await tb.read_reg("STATUS") & regmap.bit("STATUS", "BUSY")
-    for name, v in (("N", 5), ("K", 1), ("G_SHIFT", 3), ("PTS_LO", 0), ("STAT_HI", 1), ("CTRL", 1)):
+    for name, v in (("N", 5), ("K", 1), ("G_SHIFT", 3), ("A_SHIFT", 1), ("KM_SHIFT", 0x15), ("PTS_LO", 0),
+                    ("STAT_HI", 1), ("CTRL", 1)):
         assert await tb.write_reg(name, v) == AxiResp.SLVERR, name
     assert await tb.read_reg("N") == z.shape[0]
     assert await tb.read_reg("K") == k_max
@@ -210,12 +211,12 @@ async def run_test_reset_mid_pass(dut, at):
     await tb.reset()
     tb.load_points(z)
     tb.load_params(fp)
-    await tb.program(z.shape[0], k_max, 0)
+    await tb.program(z.shape[0], k_max)
     await tb.start(0)
     await ClockCycles(dut.clk, at)
     await tb.reset()
     assert await tb.read_reg("STATUS") == 0
-    await tb.program(z.shape[0], k_max, 0)
+    await tb.program(z.shape[0], k_max)
     await tb.checked_pass(z, fp, 0, "after reset")
 
 
@@ -243,7 +244,7 @@ async def run_test_throughput(dut):
     for alg in (1, 0):
         tb.load_points(z)
         tb.load_params(fp)
-        await tb.program(n, k_max, fixed.g_shift(tb.pr, fp) if alg == 0 else 0)
+        await tb.program(n, k_max, fixed.pass_registers(tb.pr, fp, "km" if alg else "em"))
         t0 = cocotb.utils.get_sim_time("ns")
         await tb.start(alg)
         await RisingEdge(dut.irq)
