@@ -2,7 +2,7 @@
 #
 # Everything that runs Python or a simulator goes through the project venv
 # (.venv). The simulator wiring (which Verilator, VERILATOR_ROOT, MAKEFLAGS)
-# comes from one place, pymodel/simenv.py, so tests, the CLI and this file agree.
+# comes from one place, pymodel/hw/simenv.py, so tests, the CLI and this file agree.
 
 SHELL := /bin/bash
 PYTHON ?= python3
@@ -17,7 +17,7 @@ OUT := out
 JOBS ?= 2
 
 # Simulator environment exported by the helper (only once the venv exists).
-SIMENV = $(shell $(VPY) -m pymodel.simenv --shell)
+SIMENV = $(shell $(VPY) -m pymodel.hw.simenv --shell)
 
 .PHONY: help setup system-packages test sim lint run run-model regression fps synth bench clean distclean spec-check
 
@@ -38,7 +38,7 @@ help:
 # Idempotent: apt-get only for what is missing, pip only when pyproject.toml
 # changed since the last successful run.
 setup: system-packages $(STAMP)
-	@$(VPY) -m pymodel.simenv --check
+	@$(VPY) -m pymodel.hw.simenv --check
 
 # dpkg -s is cheap, so the system check always runs; apt-get only for what is missing.
 system-packages:
@@ -71,10 +71,10 @@ sim: setup
 	$(SIMENV) $(VPY) -m pytest tb/$(MODULE) -k "$(SIM)" -v
 
 lint: setup
-	@$(SIMENV) $(VPY) -m pymodel.simenv --lint rtl
-	@$(SIMENV) $(VPY) -m pymodel.simenv --lint-presets
-	@$(SIMENV) $(VPY) -m pymodel.simenv --lint tb/hdl
-	@$(SIMENV) $(VPY) -m pymodel.simenv --lint tests/toolchain
+	@$(SIMENV) $(VPY) -m pymodel.hw.simenv --lint rtl
+	@$(SIMENV) $(VPY) -m pymodel.hw.simenv --lint-presets
+	@$(SIMENV) $(VPY) -m pymodel.hw.simenv --lint tb/hdl
+	@$(SIMENV) $(VPY) -m pymodel.hw.simenv --lint tests/toolchain
 	$(VENV)/bin/ruff check pymodel tests tb
 
 spec-check: setup
@@ -92,7 +92,7 @@ run-model: setup
 	  --out $(OUT)/room_model.gmm --report $(OUT)/room_model_report.json --plot $(OUT)/room_model.png
 
 regression: setup
-	$(SIMENV) $(VPY) -m pymodel.regression --out-dir $(OUT)
+	$(SIMENV) $(VPY) -m pymodel.hw.regression --out-dir $(OUT)
 
 fps: setup
 	$(SIMENV) $(VENV)/bin/game fps --out $(OUT)/fps.json
@@ -102,7 +102,7 @@ SYNTH_TOP ?= kmem_top
 SYNTH_K ?= 128
 SYNTH_PRESET ?= exp5
 synth: setup
-	$(VPY) -m pymodel.synth --top $(SYNTH_TOP) --preset $(SYNTH_PRESET) --k $(SYNTH_K) --out-dir $(OUT)/synth
+	$(VPY) -m pymodel.hw.synth --top $(SYNTH_TOP) --preset $(SYNTH_PRESET) --k $(SYNTH_K) --out-dir $(OUT)/synth
 
 bench: setup
 	$(SIMENV) $(VENV)/bin/game bench --out $(OUT)/bench.json

@@ -17,7 +17,7 @@
  *
  * The phi table is outside the PE (rtl/phi_rom.v, shared by two look-ups):
  * phi_addr is the stage-3 index, clamped to the last entry, which reads 0 like
- * every index beyond the table (pymodel/spec.py checks it); phi_data is the
+ * every index beyond the table (pymodel/core/spec.py checks it); phi_data is the
  * ROM's output register, read with the same enable, so it is stage 4.
  * Stages: d; products; u and D; phi look-up (the ROM); t = phi0 phi1; Phi;
  * A * Phi; g with its shift, or D. Every stage moves on `advance` (CalProb's

@@ -9,7 +9,7 @@
  * mode) serves two look-ups per point; CalProb shares each ROM between two
  * of its 3 * K_MAX look-ups.
  * The contents, PHI_SIZE, PHI_BW and PHI_AW come from rtl/phi_lut.vh, which
- * `game spec --phi-vh` generates from pymodel/spec.json; the port widths are
+ * `game spec --phi-vh` generates from pymodel/core/spec.json; the port widths are
  * parameters so that instantiating modules can declare them, and must equal
  * the table's.
  * Latency: 1 cycle.

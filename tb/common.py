@@ -3,34 +3,76 @@
 from __future__ import annotations
 
 import itertools
+import random
 
+import cocotb
 import numpy as np
 from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge
-from cocotbext.axi import AxiStreamBus, AxiStreamSink, AxiStreamSource
+from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
 
 
 class TB:
-    """Clock, reset and cocotbext-axi stream models on a DUT with s_axis_* in and m_axis_* out."""
+    """The set-up every module testbench shares: a 4 ns clock, synchronous reset, cocotbext-axi
+    stream endpoints named by bus prefix, pause generators on every stream, and a numpy generator
+    seeded from cocotb's RANDOM_SEED (logged, so a failure can be replayed with GAME_SEED).
 
-    def __init__(self, dut):
+    ``sources`` / ``sinks``: the s_axis-style prefixes the TB drives / receives; ``self.source`` and
+    ``self.sink`` are the first of each. ``byte_lanes=1`` treats a wide tdata as one word per beat
+    (the datapath's buses), None lets cocotbext-axi split it into bytes; a dict sets it per prefix.
+    ``reset(**inputs)`` holds the given DUT inputs while reset is high. Module testbenches subclass
+    it and add their models.
+    """
+
+    PERIOD_NS = 4
+
+    def __init__(self, dut, sources=("s_axis",), sinks=("m_axis",), byte_lanes: int | dict | None = None,
+                 start_high: bool = True):
         self.dut = dut
-        self.width = int(dut.DATA_WIDTH.value)
-        Clock(dut.clk, 4, unit="ns").start()
-        self.source = AxiStreamSource(AxiStreamBus.from_prefix(dut, "s_axis"), dut.clk, dut.rst)
-        self.sink = AxiStreamSink(AxiStreamBus.from_prefix(dut, "m_axis"), dut.clk, dut.rst)
+        Clock(dut.clk, self.PERIOD_NS, unit="ns").start(start_high=start_high)
+
+        def lanes(prefix):  # one value for all endpoints, or per prefix
+            v = byte_lanes.get(prefix) if isinstance(byte_lanes, dict) else byte_lanes
+            return {} if v is None else {"byte_lanes": v}
+
+        self.sources = {p: AxiStreamSource(AxiStreamBus.from_prefix(dut, p), dut.clk, dut.rst, **lanes(p))
+                        for p in sources}
+        self.sinks = {p: AxiStreamSink(AxiStreamBus.from_prefix(dut, p), dut.clk, dut.rst, **lanes(p))
+                      for p in sinks}
+        self.source = next(iter(self.sources.values()), None)
+        self.sink = next(iter(self.sinks.values()), None)
+        self.rng = np.random.default_rng(cocotb.RANDOM_SEED)
+        dut._log.info("numpy seed %d (replay: GAME_SEED=%d)", cocotb.RANDOM_SEED, cocotb.RANDOM_SEED)
+
+    @property
+    def width(self) -> int:
+        return int(self.dut.DATA_WIDTH.value)
 
     def set_idle_generator(self, gen=None):
+        """Pauses (1 = pause) on every stream the TB drives; each source gets its own generator."""
         if gen:
-            self.source.set_pause_generator(gen())
+            for src in self.sources.values():
+                src.set_pause_generator(gen())
 
     def set_backpressure_generator(self, gen=None):
+        """tready low (1 = pause) on every stream the TB receives."""
         if gen:
-            self.sink.set_pause_generator(gen())
+            for snk in self.sinks.values():
+                snk.set_pause_generator(gen())
 
-    async def reset(self):
+    async def start(self, idle=None, backpressure=None, **inputs):
+        """Reset (``inputs`` held meanwhile), then the stall pattern of a test case (STALLS)."""
+        await self.reset(**inputs)
+        self.set_idle_generator(idle)
+        self.set_backpressure_generator(backpressure)
+
+    async def reset(self, reset_cycles: int = 3, **inputs):
+        """Reset for ``reset_cycles`` clocks with ``inputs`` (DUT signal name -> value) driven, then one
+        edge. (The count has a name no port has: a DUT may well have an input called ``cycles``.)"""
         self.dut.rst.value = 1
-        await ClockCycles(self.dut.clk, 3)
+        for name, value in inputs.items():
+            getattr(self.dut, name).value = value
+        await ClockCycles(self.dut.clk, reset_cycles)
         self.dut.rst.value = 0
         await RisingEdge(self.dut.clk)
 
@@ -79,7 +121,7 @@ def random_params(pr, rng, k):
     """FixedParams for k components of preset pr: sigmas from half a unit to 40 units of an 8-bit
     grid, component 0 at the top of every range, component 1 at the bottom with w = 0; A_SHIFT
     anywhere up to 2 beyond sh_A_max (the IP clamps it) and KM_SHIFT anywhere in its range."""
-    from pymodel import fixed
+    from pymodel.core import fixed
 
     lo, hi = -(1 << (pr.bw_mu - 1)), (1 << (pr.bw_mu - 1)) - 1
     mu = rng.integers(lo, hi + 1, size=(k, 3))
@@ -97,9 +139,9 @@ def random_params(pr, rng, k):
 
 def drive_pass_settings(dut, pr, fp, alg: str) -> None:
     """Drive g_shift, a_shift and km_shift of a datapath module from the register values the PS
-    would write (pymodel.fixed.pass_registers). a_shift must be set before the parameters are
+    would write (pymodel.core.fixed.pass_registers). a_shift must be set before the parameters are
     written: A is formed then."""
-    from pymodel import fixed
+    from pymodel.core import fixed
 
     regs = fixed.pass_registers(pr, fp, alg)
     dut.g_shift.value = regs["G_SHIFT"]
@@ -145,3 +187,97 @@ async def write_params(dut, pr, fp) -> None:
         dut.param_wr_w.value = int(fp.w[k])
         await RisingEdge(dut.clk)
     dut.param_wr_en.value = 0
+
+
+# ------------------------------------------------------------------ scaffolding every module testbench shares
+# the stall cases every stream testbench crosses: @cocotb.parametrize(**STALLS)
+STALLS = {"idle": [None, pause], "backpressure": [None, pause]}
+
+
+def run_module(sim: str, toplevel: str, test_dir, *, preset: str | None = None, k_max: int = 1, monkeypatch=None,
+               parameters: dict | None = None, sources=None) -> None:
+    """Build ``toplevel`` and run its cocotb tests (tb/<toplevel>/test_<toplevel>.py) on ``sim``.
+
+    With ``preset``, the Verilog parameters come from the spec (spec.rtl_parameters, K_MAX =
+    ``k_max``) updated with ``parameters``, and the testbench reads the preset from GAME_PRESET.
+    The sources default to the module's list in pymodel.hw.simenv."""
+    from pymodel.core import spec
+    from pymodel.hw.simenv import rtl_sources, run_cocotb
+
+    params = dict(parameters or {})
+    if preset is not None:
+        monkeypatch.setenv("GAME_PRESET", preset)
+        params = {**spec.rtl_parameters(toplevel, preset, k_max), **params}
+    run_cocotb(sim=sim, toplevel=toplevel, test_module=f"test_{toplevel}", test_dir=test_dir, parameters=params,
+               sources=sources or rtl_sources(toplevel))
+
+
+# ------------------------------------------------------------------ stream plumbing checks (axis_fifo, axis_register)
+def words_of(tb, n: int, base: int = 0) -> list[bytes]:
+    """n one-beat frames, word i filled with the byte base + i."""
+    nbytes = tb.width // 8
+    return [bytes([(base + i) & 0xFF]) * nbytes for i in range(n)]
+
+
+async def check_order(tb, idle, backpressure, frames: int) -> None:
+    """Random frames leave in order and intact under the stall pattern."""
+    await tb.start(idle, backpressure)
+    rnd = random.Random(cocotb.RANDOM_SEED)
+    sent = random_frames(tb, frames, rnd)
+    for f in sent:
+        await tb.source.send(AxiStreamFrame(f))
+    for f in sent:
+        assert bytes((await tb.sink.recv()).tdata) == f
+    assert tb.sink.empty()
+
+
+async def check_throughput(tb, latency: int, n: int = 64) -> None:
+    """No stalls: n words leave within n + latency cycles of the first transfer."""
+    await tb.reset()
+    words = words_of(tb, n)
+    for w in words:
+        tb.source.send_nowait(AxiStreamFrame(w))
+    await first_transfer(tb.dut, "s_axis")
+    _, cycles = await edges_until(tb.dut, "m_axis", n)
+    assert cycles <= n + latency, f"{n} words took {cycles} cycles"
+    for w in words:
+        assert bytes((await tb.sink.recv()).tdata) == w
+
+
+async def check_holds(tb, capacity: int) -> None:
+    """With the sink stopped exactly ``capacity`` words go in, then tready falls; none is lost."""
+    await tb.reset()
+    tb.sink.pause = True
+    words = words_of(tb, capacity + 4, 0x10)
+    for w in words:
+        tb.source.send_nowait(AxiStreamFrame(w))
+    accepted = 0
+    for _ in range(capacity + 20):
+        await RisingEdge(tb.dut.clk)
+        accepted += transferred(tb.dut, "s_axis")
+    assert int(tb.dut.s_axis_tready.value) == 0
+    assert accepted == capacity, f"accepted {accepted} words with the sink stopped, capacity {capacity}"
+    tb.sink.pause = False
+    for w in words:
+        assert bytes((await tb.sink.recv()).tdata) == w
+    assert tb.sink.empty()
+
+
+async def check_reset_mid_stream(tb, fill: int) -> None:
+    """Reset with ``fill`` words inside empties the module; the next stream passes unharmed."""
+    await tb.reset()
+    tb.sink.pause = True
+    for w in words_of(tb, fill):
+        await tb.source.send(AxiStreamFrame(w))
+    await tb.source.wait()
+    await tb.reset()
+    tb.sink.clear()
+    assert int(tb.dut.m_axis_tvalid.value) == 0
+    tb.sink.pause = False
+    frames = words_of(tb, 4, 0xC0)
+    for f in frames:
+        await tb.source.send(AxiStreamFrame(f))
+    for f in frames:
+        assert bytes((await tb.sink.recv()).tdata) == f
+    await ClockCycles(tb.dut.clk, 5)
+    assert tb.sink.empty()

@@ -5,7 +5,7 @@ a byte array pre-filled with a guard pattern, with optional failing address rang
 accesses answer SLVERR) and a log of every access. :class:`KmemPS` owns it and an
 ``AxiLiteMaster`` on the register port: it lays out the point buffer, the parameter block and
 the statistics block (docs/numerics.md section 9), programs the registers by name from the
-register map in spec.json (pymodel.regmap), starts a pass, waits for the interrupt and reads
+register map in spec.json (pymodel.core.regmap), starts a pass, waits for the interrupt and reads
 the statistics back.
 """
 
@@ -14,12 +14,13 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
+import cocotb
 import numpy as np
 from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge, with_timeout
 from cocotbext.axi import AxiBus, AxiLiteBus, AxiLiteMaster, AxiResp, AxiSlave
 
-from pymodel import fixed, layout, regmap, spec
+from pymodel.core import fixed, layout, regmap, spec
 
 GUARD = 0xA5
 ALIGN = int(spec.raw()["limits"]["addr_align"])
@@ -121,6 +122,8 @@ class KmemPS:
         self.beat = int(dut.DATA_WIDTH.value) // 8
         Clock(dut.clk, period_ns, unit="ns", impl="gpi").start(start_high=False)
         self.period_ns = period_ns
+        self.rng = np.random.default_rng(cocotb.RANDOM_SEED)  # logged, as every TB's (tb/common.py)
+        dut._log.info("numpy seed %d (replay: GAME_SEED=%d)", cocotb.RANDOM_SEED, cocotb.RANDOM_SEED)
         self.axil = AxiLiteMaster(AxiLiteBus.from_prefix(dut, "s_axil"), dut.clk, dut.rst)
         models = [self.axil.read_if, self.axil.write_if]
         if hasattr(dut, "m_axi_arvalid"):
@@ -204,7 +207,7 @@ class KmemPS:
 
     # -------------------------------------------------------------- passes
     async def program(self, n: int, k: int, shifts: dict | None = None) -> None:
-        """N, K, the pass settings (G_SHIFT, A_SHIFT, KM_SHIFT: pymodel.fixed.pass_registers; 0 if
+        """N, K, the pass settings (G_SHIFT, A_SHIFT, KM_SHIFT: pymodel.core.fixed.pass_registers; 0 if
         not given) and the three base addresses."""
         b = self.bufs
         shifts = shifts or {"G_SHIFT": 0, "A_SHIFT": 0, "KM_SHIFT": 0}

@@ -8,12 +8,13 @@ import zlib
 import numpy as np
 import pytest
 
-from pymodel import scenes
+from pymodel import paths
+from pymodel.apps import scenes
 
 
 @pytest.fixture(scope="session")
 def shared_data():
-    root = scenes.shared_data_dir()
+    root = paths.shared_data_dir()
     if root is None:
         pytest.skip("../shared/data is not present on this machine (set GAME_SHARED_DATA to point at it)")
     return root
@@ -27,7 +28,7 @@ def room_small():
 
 @pytest.fixture(scope="session")
 def bunny(shared_data):
-    from pymodel.io import load_cloud
+    from pymodel.apps.io import load_cloud
 
     path = shared_data / "stanford_bunny" / "reconstruction" / "bun_zipper.ply"
     if not path.exists():

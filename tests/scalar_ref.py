@@ -1,9 +1,9 @@
 """A second, deliberately naive implementation of docs/numerics.md: one point at a
 time, one component at a time, Python integers only (no numpy, no vectorisation).
 
-It exists to check pymodel.fixed, which is vectorised and therefore easy to get
+It exists to check pymodel.core.fixed, which is vectorised and therefore easy to get
 subtly wrong (broadcasting, shifts on arrays, int64 overflow). Written from the
-document, not from pymodel.fixed.
+document, not from pymodel.core.fixed.
 """
 
 from __future__ import annotations

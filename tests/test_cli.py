@@ -9,7 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from pymodel import cli, io
+from pymodel import cli
+from pymodel.apps import io
 
 
 def run(argv, capsys):
@@ -126,7 +127,8 @@ def test_console_script_exit_status(tmp_path):
 
 def test_report_values_are_measured(tmp_path, capsys):
     """The report's log-likelihood is the map's own: recompute it from the written .gmm."""
-    from pymodel import float_ref, scenes
+    from pymodel.apps import scenes
+    from pymodel.core import float_ref
 
     m, r = tmp_path / "m.gmm", tmp_path / "r.json"
     rc, _, _ = run(["fit", "--scene", "blobs", "--n", "2000", "--k", "4", "--km-iters", "2", "--em-iters",

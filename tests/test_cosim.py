@@ -1,6 +1,6 @@
 """The co-simulation's small slice (make regression has the full matrix): whole frames of
 Algorithm 3 on kmem_top under both simulators, bit-exact to the model at every pass, so the map
-equals pymodel.fixed.fit's exactly; the checker reports a corrupted pass; the frame-rate model."""
+equals pymodel.core.fixed.fit's exactly; the checker reports a corrupted pass; the frame-rate model."""
 
 from __future__ import annotations
 
@@ -9,7 +9,10 @@ import json
 import numpy as np
 import pytest
 
-from pymodel import cli, cosim, fixed, scenes, spec
+from pymodel import cli
+from pymodel.apps import scenes
+from pymodel.core import fixed, spec
+from pymodel.hw import cosim
 
 
 @pytest.fixture(scope="module")

@@ -8,9 +8,10 @@ import pytest
 import scalar_ref
 from scipy.spatial.distance import cdist
 
-from pymodel import fixed, float_ref, scenes, spec
-from pymodel.quant import Grid
-from pymodel.update import Params
+from pymodel.apps import scenes
+from pymodel.core import fixed, float_ref, spec
+from pymodel.core.quant import Grid
+from pymodel.core.update import Params
 
 FIXED = spec.fixed_preset_names()
 

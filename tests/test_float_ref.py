@@ -10,8 +10,9 @@ from scipy.spatial.distance import cdist
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.mixture import GaussianMixture
 
-from pymodel import float_ref, scenes
-from pymodel.update import Params, update_params
+from pymodel.apps import scenes
+from pymodel.core import float_ref
+from pymodel.core.update import Params, update_params
 
 
 def _one_em_pass(x, p, reg):
@@ -99,7 +100,7 @@ def test_tol_stops_early():
 
 
 def test_random_init_starts_both_models_from_the_same_points():
-    from pymodel import fixed
+    from pymodel.core import fixed
 
     x = scenes.blobs(k=3, n=2000, seed=8).points
     p = float_ref.initial_params(x, 5, "random", seed=4, km_iters=0)

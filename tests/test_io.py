@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pymodel import io
-from pymodel.update import Params
+from pymodel.apps import io
+from pymodel.core.update import Params
 
 
 def _write_ply(path, pts):

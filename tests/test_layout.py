@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pymodel import fixed, layout, spec
+from pymodel.core import fixed, layout, spec
 
 
 def test_exp5_point_and_param_bytes():

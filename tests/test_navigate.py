@@ -6,8 +6,9 @@ import json
 
 import numpy as np
 
-from pymodel import cli, float_ref
-from pymodel import navigate as nv
+from pymodel import cli
+from pymodel.apps import navigate as nv
+from pymodel.core import float_ref
 
 
 def _field(goal=(9.0, 3.0)):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pymodel.quant import Grid, choose_fl, covering_fl, crowded_share, quant_error, quantize
+from pymodel.core.quant import Grid, choose_fl, covering_fl, crowded_share, quant_error, quantize
 
 
 def test_eq10_unit_range_signed():

@@ -7,8 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from pymodel import cli, experiments, float_ref, io, register, scenes
-from pymodel.update import Params
+from pymodel import cli
+from pymodel.apps import experiments, io, register, scenes
+from pymodel.core import float_ref
+from pymodel.core.update import Params
 
 
 def _rand_mixture(rng, k):
@@ -122,7 +124,7 @@ def test_odometry_quick(tmp_path, capsys, shared_data):
 
 
 def test_groundtruth_frames(shared_data):
-    from pymodel import odometry
+    from pymodel.apps import odometry
 
     tum = shared_data / "tum_rgbd" / "fr3_long_office_household"
     if not (tum / "groundtruth.txt").exists():

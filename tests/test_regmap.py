@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from pymodel import regmap
+from pymodel.core import regmap
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pymodel import scenes
+from pymodel.apps import scenes
 
 
 def test_room_is_deterministic_and_in_the_room():

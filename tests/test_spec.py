@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.stats import norm
 
-from pymodel import spec
+from pymodel.core import spec
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "numerics.md"
 

@@ -9,7 +9,7 @@ import shutil
 
 import pytest
 
-from pymodel import synth
+from pymodel.hw import synth
 
 pytestmark = pytest.mark.skipif(shutil.which("yosys") is None, reason="yosys is installed by make setup")
 

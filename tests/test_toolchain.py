@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from pymodel import simenv
+from pymodel.hw import simenv
 
 HERE = Path(__file__).resolve().parent / "toolchain"
 

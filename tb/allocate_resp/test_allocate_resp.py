@@ -1,4 +1,4 @@
-"""allocate_resp: r and the dropped flag equal pymodel.fixed.allocate_em / allocate_km integer
+"""allocate_resp: r and the dropped flag equal pymodel.core.fixed.allocate_em / allocate_km integer
 for integer, in both modes, under idle x backpressure; s = 0 points, ties, inactive
 components, K = 1; throughput and the stated latency."""
 
@@ -11,33 +11,24 @@ from pathlib import Path
 import cocotb
 import numpy as np
 import pytest
-from cocotb.clock import Clock
-from cocotb.triggers import ClockCycles, RisingEdge
-from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
-from common import edges_until, first_transfer, pack_rows, pause, unpack_rows
+from cocotbext.axi import AxiStreamFrame
+from common import STALLS, edges_until, first_transfer, pack_rows, run_module, unpack_rows
+from common import TB as BaseTB
 
-from pymodel import fixed, spec
+from pymodel.core import fixed, spec
 
 HERE = Path(__file__).resolve().parent
 
 
-class TB:
+class TB(BaseTB):
     def __init__(self, dut):
-        self.dut = dut
+        super().__init__(dut, byte_lanes=1)
         self.k_max = int(dut.K_MAX.value)
         self.pr = spec.preset(os.environ["GAME_PRESET"])
         self.bw_v = max(self.pr.bw_g, self.pr.bw_dist)
-        Clock(dut.clk, 4, unit="ns").start()
-        self.source = AxiStreamSource(AxiStreamBus.from_prefix(dut, "s_axis"), dut.clk, dut.rst, byte_lanes=1)
-        self.sink = AxiStreamSink(AxiStreamBus.from_prefix(dut, "m_axis"), dut.clk, dut.rst, byte_lanes=1)
 
     async def reset(self, alg=0, k_active=None):
-        self.dut.rst.value = 1
-        self.dut.alg.value = alg
-        self.dut.k_active.value = k_active or self.k_max
-        await ClockCycles(self.dut.clk, 3)
-        self.dut.rst.value = 0
-        await RisingEdge(self.dut.clk)
+        await super().reset(alg=alg, k_active=k_active or self.k_max)
 
     def pack(self, v):
         return pack_rows(v, self.bw_v)
@@ -81,16 +72,11 @@ def km_values(pr, rng, n, k):
 
 
 @cocotb.test()
-@cocotb.parametrize(idle=[None, pause], backpressure=[None, pause])
+@cocotb.parametrize(**STALLS)
 async def run_test_both_modes(dut, idle, backpressure):
     tb = TB(dut)
-    await tb.reset()
-    if idle:
-        tb.source.set_pause_generator(idle())
-    if backpressure:
-        tb.sink.set_pause_generator(backpressure())
-    rng = np.random.default_rng(cocotb.RANDOM_SEED)
-    dut._log.info("numpy seed %d", cocotb.RANDOM_SEED)
+    await tb.start(idle, backpressure)
+    rng = tb.rng
     k = tb.k_max
     await tb.run(em_values(tb.pr, rng, 120, k), 0, k)
     await tb.run(km_values(tb.pr, rng, 120, k), 1, k)
@@ -123,9 +109,4 @@ CASES = [("exp5", 4), ("exp5", 5), ("exp2", 3), ("exp3", 1)]
 @pytest.mark.parametrize("preset,k_max", CASES, ids=lambda v: str(v))
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_allocate_resp(sim, preset, k_max, monkeypatch):
-    from pymodel.simenv import run_cocotb
-
-    monkeypatch.setenv("GAME_PRESET", preset)
-    run_cocotb(sim=sim, toplevel="allocate_resp", test_module="test_allocate_resp", test_dir=HERE,
-               parameters=spec.rtl_parameters("allocate_resp", preset, k_max),
-               sources=[Path(__file__).resolve().parents[2] / "rtl" / f for f in ("allocate_resp.v", "recip_unit.v")])
+    run_module(sim, "allocate_resp", HERE, preset=preset, k_max=k_max, monkeypatch=monkeypatch)

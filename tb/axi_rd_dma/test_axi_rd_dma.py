@@ -11,26 +11,23 @@ from pathlib import Path
 import cocotb
 import numpy as np
 import pytest
-from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge, with_timeout
-from cocotbext.axi import AxiReadBus, AxiSlaveRead, AxiStreamBus, AxiStreamSink
-from common import pause
+from cocotbext.axi import AxiReadBus, AxiSlaveRead
+from common import TB as BaseTB
+from common import pause, run_module
 from kmem_ps import Ddr
 
 HERE = Path(__file__).resolve().parent
 
 
-class TB:
+class TB(BaseTB):
     def __init__(self, dut):
-        self.dut = dut
-        self.bytes = int(dut.DATA_WIDTH.value) // 8
+        super().__init__(dut, sources=(), start_high=False)
+        self.bytes = self.width // 8
         self.max_burst = int(dut.MAX_BURST_LEN.value)
-        Clock(dut.clk, 4, unit="ns").start(start_high=False)
         self.ddr = Ddr(1 << 18)
-        self.rng = np.random.default_rng(cocotb.RANDOM_SEED)
         self.ddr.mem[:] = self.rng.integers(0, 256, len(self.ddr.mem), dtype=np.uint8).tobytes()
         self.mem = AxiSlaveRead(AxiReadBus.from_prefix(dut, "m_axi"), dut.clk, dut.rst, target=self.ddr)
-        self.sink = AxiStreamSink(AxiStreamBus.from_prefix(dut, "m_axis"), dut.clk, dut.rst)
         self.bursts: list[tuple[int, int]] = []
         self.outstanding = 0
         self.max_outstanding = 0
@@ -49,15 +46,7 @@ class TB:
                 self.outstanding -= 1
 
     async def reset(self):
-        d = self.dut
-        d.start.value = 0
-        d.cancel.value = 0
-        d.addr.value = 0
-        d.beats.value = 0
-        d.rst.value = 1
-        await ClockCycles(d.clk, 3)
-        d.rst.value = 0
-        await RisingEdge(d.clk)
+        await super().reset(start=0, cancel=0, addr=0, beats=0)
         if self.mon is None:
             self.mon = cocotb.start_soon(self.monitor())
 
@@ -102,8 +91,7 @@ async def run_test_transfers(dut, mem_idle, backpressure):
     if mem_idle:
         tb.mem.r_channel.set_pause_generator(mem_idle())
         tb.mem.ar_channel.set_pause_generator(mem_idle())
-    if backpressure:
-        tb.sink.set_pause_generator(backpressure())
+    tb.set_backpressure_generator(backpressure)
     await tb.reset()
     b = tb.bytes
     cases = [(0, 1), (4096 - b, 2), (4096 - 3 * b, tb.max_burst + 5), (0x2000, 4096 // b), (0x3000 + b, 700)]
@@ -185,9 +173,5 @@ async def run_test_throughput(dut):
 @pytest.mark.parametrize("width,max_burst,depth", [(128, 16, 64), (256, 64, 128)], ids=lambda v: str(v))
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_axi_rd_dma(sim, width, max_burst, depth):
-    from pymodel.simenv import RTL, run_cocotb
-
-    run_cocotb(sim=sim, toplevel="axi_rd_dma", test_module="test_axi_rd_dma", test_dir=HERE,
-               parameters={"DATA_WIDTH": width, "MAX_BURST_LEN": max_burst, "FIFO_DEPTH": depth,
-                           "ADDR_WIDTH": 32, "LEN_WIDTH": 16},
-               sources=[RTL / "axi_rd_dma.v", RTL / "axis_fifo.v"])
+    run_module(sim, "axi_rd_dma", HERE, parameters={"DATA_WIDTH": width, "MAX_BURST_LEN": max_burst,
+                                                   "FIFO_DEPTH": depth, "ADDR_WIDTH": 32, "LEN_WIDTH": 16})

@@ -1,92 +1,39 @@
-"""axis_register: order and content under idle x backpressure, throughput, reset."""
+"""axis_register (skid buffer): order and content under idle x backpressure, throughput (1-cycle
+latency), the two words it holds when stalled, reset mid-stream. The checks are tb/common.py's,
+shared with axis_fifo."""
 
 from __future__ import annotations
 
-import random
 from pathlib import Path
 
 import cocotb
 import pytest
-from cocotb.triggers import ClockCycles, RisingEdge
-from cocotbext.axi import AxiStreamFrame
-from common import TB, edges_until, first_transfer, pause, random_frames, transferred
+from common import STALLS, TB, check_holds, check_order, check_reset_mid_stream, check_throughput, run_module
 
 HERE = Path(__file__).resolve().parent
 
 
 @cocotb.test()
-@cocotb.parametrize(idle=[None, pause], backpressure=[None, pause])
+@cocotb.parametrize(**STALLS)
 async def run_test_data(dut, idle, backpressure):
-    tb = TB(dut)
-    await tb.reset()
-    tb.set_idle_generator(idle)
-    tb.set_backpressure_generator(backpressure)
-    rnd = random.Random(cocotb.RANDOM_SEED)
-    frames = random_frames(tb, 30, rnd)
-    for f in frames:
-        await tb.source.send(AxiStreamFrame(f))
-    for f in frames:
-        assert bytes((await tb.sink.recv()).tdata) == f
-    assert tb.sink.empty()
+    await check_order(TB(dut), idle, backpressure, frames=30)
 
 
 @cocotb.test()
 async def run_test_throughput(dut):
     """No stalls: N words leave in N + 1 cycles (1 = the documented latency)."""
-    tb = TB(dut)
-    await tb.reset()
-    n = 64
-    nbytes = tb.width // 8
-    words = [bytes([i & 0xFF]) * nbytes for i in range(n)]
-    for w in words:
-        tb.source.send_nowait(AxiStreamFrame(w))
-    await first_transfer(dut, "s_axis")
-    _, cycles = await edges_until(dut, "m_axis", n)
-    assert cycles <= n + 1, f"{n} words took {cycles} cycles"
-    for w in words:
-        assert bytes((await tb.sink.recv()).tdata) == w
+    await check_throughput(TB(dut), latency=1)
 
 
 @cocotb.test()
 async def run_test_stall_holds_two_words(dut):
     """With the sink stopped the slice holds two words (output + skid) and drops none."""
-    tb = TB(dut)
-    await tb.reset()
-    tb.sink.pause = True
-    nbytes = tb.width // 8
-    words = [bytes([0x10 + i]) * nbytes for i in range(6)]
-    for w in words:
-        tb.source.send_nowait(AxiStreamFrame(w))
-    accepted = 0
-    for _ in range(20):
-        await RisingEdge(dut.clk)
-        accepted += transferred(dut, "s_axis")
-    assert accepted == 2 and int(dut.s_axis_tready.value) == 0
-    tb.sink.pause = False
-    for w in words:
-        assert bytes((await tb.sink.recv()).tdata) == w
+    await check_holds(TB(dut), capacity=2)
 
 
 @cocotb.test()
 async def run_test_reset_mid_stream(dut):
-    tb = TB(dut)
-    await tb.reset()
-    tb.sink.pause = True
-    nbytes = tb.width // 8
-    for i in range(2):
-        await tb.source.send(AxiStreamFrame(bytes([i]) * nbytes))
-    await tb.source.wait()
-    await tb.reset()
-    tb.sink.clear()
-    assert int(dut.m_axis_tvalid.value) == 0
-    tb.sink.pause = False
-    frames = [bytes([0xC0 + i]) * nbytes for i in range(4)]
-    for f in frames:
-        await tb.source.send(AxiStreamFrame(f))
-    for f in frames:
-        assert bytes((await tb.sink.recv()).tdata) == f
-    await ClockCycles(dut.clk, 5)
-    assert tb.sink.empty()
+    await check_reset_mid_stream(TB(dut), fill=2)
 
 
 CASES = [dict(DATA_WIDTH=8), dict(DATA_WIDTH=96)]
@@ -95,7 +42,4 @@ CASES = [dict(DATA_WIDTH=8), dict(DATA_WIDTH=96)]
 @pytest.mark.parametrize("parameters", CASES, ids=lambda p: f"w{p['DATA_WIDTH']}")
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_axis_register(sim, parameters):
-    from pymodel.simenv import run_cocotb
-
-    run_cocotb(sim=sim, toplevel="axis_register", test_module="test_axis_register", test_dir=HERE,
-               parameters=parameters)
+    run_module(sim, "axis_register", HERE, parameters=parameters)

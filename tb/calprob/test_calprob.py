@@ -1,4 +1,4 @@
-"""calprob: g (EM) and D (K-means) per component equal pymodel.fixed.calprob_em / calprob_km
+"""calprob: g (EM) and D (K-means) per component equal pymodel.core.fixed.calprob_em / calprob_km
 integer for integer; idle x backpressure; parameter extremes (RStd 1 and max, w 0 and max,
 means at the range limits), points at the range limits, throughput and latency."""
 
@@ -10,48 +10,38 @@ from pathlib import Path
 import cocotb
 import numpy as np
 import pytest
-from cocotb.clock import Clock
-from cocotb.triggers import ClockCycles, RisingEdge
-from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
+from cocotb.triggers import RisingEdge
+from cocotbext.axi import AxiStreamFrame
 from common import (
+    STALLS,
     drive_pass_settings,
     edges_until,
     first_transfer,
     pack_rows,
-    pause,
     random_params,
     random_points,
+    run_module,
     unpack_rows,
     write_params,
 )
+from common import TB as BaseTB
 
-from pymodel import fixed, spec
+from pymodel.core import fixed, spec
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
 LATENCY = 8  # rtl/calprob.v header
 
 
-class TB:
+class TB(BaseTB):
     def __init__(self, dut):
-        self.dut = dut
+        super().__init__(dut, byte_lanes=1)
         self.k_max = int(dut.K_MAX.value)
         self.pr = spec.preset(os.environ["GAME_PRESET"])
         self.bw_v = max(self.pr.bw_g, self.pr.bw_dist)
-        Clock(dut.clk, 4, unit="ns").start()
-        self.source = AxiStreamSource(AxiStreamBus.from_prefix(dut, "s_axis"), dut.clk, dut.rst, byte_lanes=1)
-        self.sink = AxiStreamSink(AxiStreamBus.from_prefix(dut, "m_axis"), dut.clk, dut.rst, byte_lanes=1)
 
     async def reset(self):
-        self.dut.rst.value = 1
-        self.dut.alg.value = 0
-        self.dut.g_shift.value = self.pr.sh_g
-        self.dut.a_shift.value = 0
-        self.dut.km_shift.value = 0
-        self.dut.param_wr_en.value = 0
-        await ClockCycles(self.dut.clk, 3)
-        self.dut.rst.value = 0
-        await RisingEdge(self.dut.clk)
+        await super().reset(alg=0, g_shift=self.pr.sh_g, a_shift=0, km_shift=0, param_wr_en=0)
 
     async def load(self, fp: fixed.FixedParams):
         """The pass settings (both modes' fields: this TB runs EM and K-means on one load), then the parameters."""
@@ -74,16 +64,11 @@ class TB:
 
 
 @cocotb.test()
-@cocotb.parametrize(idle=[None, pause], backpressure=[None, pause])
+@cocotb.parametrize(**STALLS)
 async def run_test_both_modes(dut, idle, backpressure):
     tb = TB(dut)
-    await tb.reset()
-    if idle:
-        tb.source.set_pause_generator(idle())
-    if backpressure:
-        tb.sink.set_pause_generator(backpressure())
-    rng = np.random.default_rng(cocotb.RANDOM_SEED)
-    dut._log.info("numpy seed %d", cocotb.RANDOM_SEED)
+    await tb.start(idle, backpressure)
+    rng = tb.rng
     fp = random_params(tb.pr, rng, tb.k_max)
     await tb.load(fp)
     z = random_points(tb.pr, rng, 160, fp)
@@ -118,8 +103,4 @@ CASES = [("exp5", 4), ("exp2", 2), ("exp4", 3), ("exp3", 1)]
 @pytest.mark.parametrize("preset,k_max", CASES, ids=lambda v: str(v))
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_calprob(sim, preset, k_max, monkeypatch):
-    from pymodel.simenv import rtl_sources, run_cocotb
-
-    monkeypatch.setenv("GAME_PRESET", preset)
-    run_cocotb(sim=sim, toplevel="calprob", test_module="test_calprob", test_dir=HERE,
-               parameters=spec.rtl_parameters("calprob", preset, k_max), sources=rtl_sources("calprob"))
+    run_module(sim, "calprob", HERE, preset=preset, k_max=k_max, monkeypatch=monkeypatch)

@@ -1,4 +1,4 @@
-"""collect_stat: the statistics block equals pymodel.fixed.collect (+ trailer) integer for
+"""collect_stat: the statistics block equals pymodel.core.fixed.collect (+ trailer) integer for
 integer, EM-like and K-means-like passes back to back, idle x backpressure on all three
 streams, inactive components, N = 1, range limits, throughput and readout latency."""
 
@@ -11,40 +11,32 @@ from pathlib import Path
 import cocotb
 import numpy as np
 import pytest
-from cocotb.clock import Clock
-from cocotb.triggers import ClockCycles, RisingEdge
-from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
-from common import edges_until, first_transfer, pack_rows
+from cocotb.triggers import RisingEdge
+from cocotbext.axi import AxiStreamFrame
+from common import STALLS, edges_until, first_transfer, pack_rows, run_module
+from common import TB as BaseTB
 
-from pymodel import fixed, layout, spec
+from pymodel.core import fixed, layout, spec
 
 HERE = Path(__file__).resolve().parent
 MASK64 = (1 << 64) - 1
 
 
-class TB:
+class TB(BaseTB):
     def __init__(self, dut):
-        self.dut = dut
+        super().__init__(dut, sources=("s_r_axis", "s_z_axis"), byte_lanes=1)
+        self.r_src, self.z_src = self.sources["s_r_axis"], self.sources["s_z_axis"]
         self.k_max = int(dut.K_MAX.value)
         self.pr = spec.preset(os.environ["GAME_PRESET"])
-        Clock(dut.clk, 4, unit="ns").start()
-        self.r_src = AxiStreamSource(AxiStreamBus.from_prefix(dut, "s_r_axis"), dut.clk, dut.rst, byte_lanes=1)
-        self.z_src = AxiStreamSource(AxiStreamBus.from_prefix(dut, "s_z_axis"), dut.clk, dut.rst, byte_lanes=1)
-        self.sink = AxiStreamSink(AxiStreamBus.from_prefix(dut, "m_axis"), dut.clk, dut.rst, byte_lanes=1)
 
     async def reset(self):
-        self.dut.rst.value = 1
-        self.dut.k_active.value = self.k_max
-        await ClockCycles(self.dut.clk, 3)
-        self.dut.rst.value = 0
-        await RisingEdge(self.dut.clk)
+        await super().reset(k_active=self.k_max)
 
-    def set_generators(self, idle, backpressure):
-        if idle:
-            self.r_src.set_pause_generator(idle())
-            self.z_src.set_pause_generator(itertools.islice(idle(), 3, None))
-        if backpressure:
-            self.sink.set_pause_generator(backpressure())
+    def set_idle_generator(self, gen=None):
+        """Pauses on both inputs, out of step: the z stream's pattern runs 3 cycles ahead."""
+        if gen:
+            self.r_src.set_pause_generator(gen())
+            self.z_src.set_pause_generator(itertools.islice(gen(), 3, None))
 
     async def run_pass(self, z, r, dropped, k_active):
         """Send one pass, return the statistics words, check them against the model."""
@@ -85,13 +77,11 @@ def km_like(pr, rng, n, k):
 
 
 @cocotb.test()
-@cocotb.parametrize(idle=[None, pause], backpressure=[None, pause])
+@cocotb.parametrize(**STALLS)
 async def run_test_passes(dut, idle, backpressure):
     tb = TB(dut)
-    await tb.reset()
-    tb.set_generators(idle, backpressure)
-    rng = np.random.default_rng(cocotb.RANDOM_SEED)
-    dut._log.info("numpy seed %d", cocotb.RANDOM_SEED)
+    await tb.start(idle, backpressure)
+    rng = tb.rng
     k = tb.k_max
     z, r, d = em_like(tb.pr, rng, 150, k)
     await tb.run_pass(z, r, d, max(1, k - 1))  # the last component inactive
@@ -137,9 +127,4 @@ CASES = [("exp5", 4), ("exp2", 3), ("exp5", 1)]
 @pytest.mark.parametrize("preset,k_max", CASES, ids=lambda v: str(v))
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_collect_stat(sim, preset, k_max, monkeypatch):
-    from pymodel.simenv import rtl_sources, run_cocotb
-
-    monkeypatch.setenv("GAME_PRESET", preset)
-    run_cocotb(sim=sim, toplevel="collect_stat", test_module="test_collect_stat", test_dir=HERE,
-               parameters=spec.rtl_parameters("collect_stat", preset, k_max),
-               sources=rtl_sources("collect_stat"))
+    run_module(sim, "collect_stat", HERE, preset=preset, k_max=k_max, monkeypatch=monkeypatch)

@@ -1,4 +1,4 @@
-"""kmem_core: whole passes, K-means then EM, against pymodel.fixed.run_pass integer for integer
+"""kmem_core: whole passes, K-means then EM, against pymodel.core.fixed.run_pass integer for integer
 (the statistics block of numerics section 9); idle x backpressure; a real scene; the
 throughput bound N - 1 + LATENCY + 2 + (K + 1) * 8 cycles."""
 
@@ -11,49 +11,38 @@ from pathlib import Path
 import cocotb
 import numpy as np
 import pytest
-from cocotb.clock import Clock
-from cocotb.triggers import ClockCycles, RisingEdge
-from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
+from cocotb.triggers import RisingEdge
+from cocotbext.axi import AxiStreamFrame
 from common import (
+    STALLS,
     drive_pass_settings,
     edges_until,
     first_transfer,
     pack_rows,
-    pause,
     random_params,
     random_points,
+    run_module,
     write_params,
 )
+from common import TB as BaseTB
 
-from pymodel import fixed, layout, scenes, spec
-from pymodel.quant import Grid
+from pymodel.apps import scenes
+from pymodel.core import fixed, layout, spec
+from pymodel.core.quant import Grid
 
 HERE = Path(__file__).resolve().parent
 
 MASK64 = (1 << 64) - 1
 
 
-class TB:
+class TB(BaseTB):
     def __init__(self, dut):
-        self.dut = dut
+        super().__init__(dut, byte_lanes=1)
         self.k_max = int(dut.K_MAX.value)
         self.pr = spec.preset(os.environ["GAME_PRESET"])
-        Clock(dut.clk, 4, unit="ns").start()
-        self.source = AxiStreamSource(AxiStreamBus.from_prefix(dut, "s_axis"), dut.clk, dut.rst, byte_lanes=1)
-        self.sink = AxiStreamSink(AxiStreamBus.from_prefix(dut, "m_axis"), dut.clk, dut.rst, byte_lanes=1)
 
     async def reset(self):
-        d = self.dut
-        d.rst.value = 1
-        d.alg.value = 0
-        d.k_active.value = self.k_max
-        d.g_shift.value = self.pr.sh_g
-        d.a_shift.value = 0
-        d.km_shift.value = 0
-        d.param_wr_en.value = 0
-        await ClockCycles(d.clk, 3)
-        d.rst.value = 0
-        await RisingEdge(d.clk)
+        await super().reset(alg=0, k_active=self.k_max, g_shift=self.pr.sh_g, a_shift=0, km_shift=0, param_wr_en=0)
 
     async def load(self, fp, alg, k_active):
         """What kmem_top does: the pass settings (registers), then the parameter loader, one component per clock."""
@@ -80,16 +69,11 @@ class TB:
 
 
 @cocotb.test()
-@cocotb.parametrize(idle=[None, pause], backpressure=[None, pause])
+@cocotb.parametrize(**STALLS)
 async def run_test_passes(dut, idle, backpressure):
     tb = TB(dut)
-    await tb.reset()
-    if idle:
-        tb.source.set_pause_generator(idle())
-    if backpressure:
-        tb.sink.set_pause_generator(backpressure())
-    rng = np.random.default_rng(cocotb.RANDOM_SEED)
-    dut._log.info("numpy seed %d", cocotb.RANDOM_SEED)
+    await tb.start(idle, backpressure)
+    rng = tb.rng
     k = tb.k_max
     fp = random_params(tb.pr, rng, k)
     z = random_points(tb.pr, rng, 200, fp)
@@ -137,8 +121,4 @@ CASES = [("exp5", 8), ("exp2", 4)]
 @pytest.mark.parametrize("preset,k_max", CASES, ids=lambda v: str(v))
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_kmem_core(sim, preset, k_max, monkeypatch):
-    from pymodel.simenv import rtl_sources, run_cocotb
-
-    monkeypatch.setenv("GAME_PRESET", preset)
-    run_cocotb(sim=sim, toplevel="kmem_core", test_module="test_kmem_core", test_dir=HERE,
-               parameters=spec.rtl_parameters("kmem_core", preset, k_max), sources=rtl_sources("kmem_core"))
+    run_module(sim, "kmem_core", HERE, preset=preset, k_max=k_max, monkeypatch=monkeypatch)

@@ -1,5 +1,5 @@
 """kmem_regs (control): the AXI-Lite register file against the register map of spec.json
-(pymodel.regmap) - read/write/strobes of every RW register, SLVERR on read-only registers and on
+(pymodel.core.regmap) - read/write/strobes of every RW register, SLVERR on read-only registers and on
 writes while busy (STATUS.REFUSED), DECERR on unmapped offsets, the one-cycle start pulse, DONE and
 the error bits from the sequencer, write-1-to-clear, the interrupt; AXI-Lite channel pauses."""
 
@@ -8,14 +8,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import cocotb
-import numpy as np
 import pytest
-from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiLiteBus, AxiLiteMaster, AxiResp
-from common import pause
+from common import TB as BaseTB
+from common import pause, run_module
 
-from pymodel import regmap
+from pymodel.core import regmap
 
 HERE = Path(__file__).resolve().parent
 RW = {"N": 0xFFFFFFFF, "K": 0xFFFF, "G_SHIFT": 0x3F, "A_SHIFT": 0x3F, "KM_SHIFT": 0x3F, "PTS_LO": 0xFFFFFFFF,
@@ -23,12 +22,10 @@ RW = {"N": 0xFFFFFFFF, "K": 0xFFFF, "G_SHIFT": 0x3F, "A_SHIFT": 0x3F, "KM_SHIFT"
 RO = ["ID", "VERSION", "CONFIG0", "CONFIG1", "CYCLES", "DROPPED"]
 
 
-class TB:
+class TB(BaseTB):
     def __init__(self, dut):
-        self.dut = dut
-        Clock(dut.clk, 4, unit="ns").start(start_high=False)
+        super().__init__(dut, sources=(), sinks=(), start_high=False)
         self.axil = AxiLiteMaster(AxiLiteBus.from_prefix(dut, "s_axil"), dut.clk, dut.rst)
-        self.rng = np.random.default_rng(cocotb.RANDOM_SEED)
         self.starts = 0
         self.mon = None
 
@@ -38,15 +35,8 @@ class TB:
             self.starts += int(self.dut.start.value)
 
     async def reset(self):
-        d = self.dut
-        for s in ("busy", "pass_begin", "pass_end", "err_cfg", "err_rd", "err_wr"):
-            getattr(d, s).value = 0
-        d.cycles.value = 0x12345678
-        d.dropped.value = 77
-        d.rst.value = 1
-        await ClockCycles(d.clk, 3)
-        d.rst.value = 0
-        await RisingEdge(d.clk)
+        await super().reset(busy=0, pass_begin=0, pass_end=0, err_cfg=0, err_rd=0, err_wr=0, cycles=0x12345678,
+                            dropped=77)
         if self.mon is None:
             self.mon = cocotb.start_soon(self.count_starts())
 
@@ -147,7 +137,4 @@ async def run_test_busy_status_irq(dut):
 
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_kmem_regs(sim):
-    from pymodel.simenv import RTL, run_cocotb
-
-    run_cocotb(sim=sim, toplevel="kmem_regs", test_module="test_kmem_regs", test_dir=HERE,
-               parameters={"K_MAX": 16}, sources=[RTL / "kmem_regs.v"])
+    run_module(sim, "kmem_regs", HERE, parameters={"K_MAX": 16})

@@ -1,6 +1,6 @@
 """kmem_top: the whole IP driven as the PS drives it (tb/kmem_ps.py), DDR = cocotbext-axi AxiSlave
 over a guarded byte array, registers over AxiLiteMaster, the statistics block compared with
-pymodel.fixed.run_pass integer for integer after every pass.
+pymodel.core.fixed.run_pass integer for integer after every pass.
 
 Covered: K-means and EM passes with memory idle x backpressure crossed on all five AXI channels
 and pauses on the AXI-Lite channels; the interrupt and the polling fallback; bad configurations
@@ -15,26 +15,22 @@ import os
 from pathlib import Path
 
 import cocotb
-import numpy as np
 import pytest
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiResp
-from common import pause, random_params, random_points
-from kmem_ps import KmemPS, assert_stats_equal, model_stats
+from common import pause, random_params, random_points, run_module
+from kmem_ps import ERR_MASK, KmemPS, assert_stats_equal, model_stats
 
-from pymodel import fixed, regmap, spec
+from pymodel.core import fixed, regmap, spec
 
 HERE = Path(__file__).resolve().parent
 
-ERR_BITS = regmap.bit("STATUS", "ERR_CFG") | regmap.bit("STATUS", "ERR_RD") | regmap.bit("STATUS", "ERR_WR")
 DONE = regmap.bit("STATUS", "DONE")
 
 
 class TB(KmemPS):
     def __init__(self, dut):
         super().__init__(dut, os.environ["GAME_PRESET"])
-        self.rng = np.random.default_rng(cocotb.RANDOM_SEED)
-        dut._log.info("numpy seed %d", cocotb.RANDOM_SEED)
 
     def snapshot(self) -> bytearray:
         return bytearray(self.ddr.mem)
@@ -54,7 +50,7 @@ class TB(KmemPS):
         self.load_params(fp)
         before = self.snapshot()
         res = await self.run_pass(z, fp, alg, irq=irq)
-        assert not res.status & ERR_BITS, f"{what}: STATUS 0x{res.status:x}"
+        assert not res.status & ERR_MASK, f"{what}: STATUS 0x{res.status:x}"
         want = model_stats(self.pr, z, fp, alg)
         assert_stats_equal(res.stats, want, what)
         assert res.dropped == want.dropped
@@ -196,7 +192,7 @@ async def run_test_refused_while_busy(dut):
     assert await tb.read_reg("K") == k_max
     status = await tb.wait_done(20000)
     assert status & regmap.bit("STATUS", "REFUSED")
-    assert not status & ERR_BITS
+    assert not status & ERR_MASK
     assert_stats_equal(tb.read_stats(k_max), model_stats(tb.pr, z, fp, 1), "refused writes")
     await tb.write_regs(STATUS=regmap.bit("STATUS", "REFUSED"))
     assert not await tb.read_reg("STATUS") & regmap.bit("STATUS", "REFUSED")
@@ -287,9 +283,5 @@ CASES = [("exp5", 8, 128), ("exp2", 4, 128), ("exp5", 4, 256)]
 @pytest.mark.parametrize("preset,k_max,width", CASES, ids=lambda v: str(v))
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_kmem_top(sim, preset, k_max, width, monkeypatch):
-    from pymodel.simenv import rtl_sources, run_cocotb
-
-    monkeypatch.setenv("GAME_PRESET", preset)
-    params = {**spec.rtl_parameters("kmem_top", preset, k_max), "DATA_WIDTH": width}
-    run_cocotb(sim=sim, toplevel="kmem_top", test_module="test_kmem_top", test_dir=HERE, parameters=params,
-               sources=rtl_sources("kmem_top"))
+    run_module(sim, "kmem_top", HERE, preset=preset, k_max=k_max, monkeypatch=monkeypatch,
+               parameters={"DATA_WIDTH": width})

@@ -1,4 +1,4 @@
-"""param_load: parameter-block beats (pymodel.layout.pack_params) to the core's parameter write
+"""param_load: parameter-block beats (pymodel.core.layout.pack_params) to the core's parameter write
 port, one component per clock, compared with the FixedParams written; partial last beats; idle."""
 
 from __future__ import annotations
@@ -9,25 +9,22 @@ from pathlib import Path
 import cocotb
 import numpy as np
 import pytest
-from cocotb.clock import Clock
-from cocotb.triggers import ClockCycles, RisingEdge
-from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSource
-from common import pack, pause, random_params
+from cocotb.triggers import RisingEdge
+from cocotbext.axi import AxiStreamFrame
+from common import TB as BaseTB
+from common import pack, pause, random_params, run_module
 
-from pymodel import layout, spec
+from pymodel.core import layout, spec
 
 HERE = Path(__file__).resolve().parent
 
 
-class TB:
+class TB(BaseTB):
     def __init__(self, dut):
-        self.dut = dut
+        super().__init__(dut, sinks=(), start_high=False)
         self.pr = spec.preset(os.environ["GAME_PRESET"])
         self.k_max = int(dut.K_MAX.value)
-        self.bytes = int(dut.DATA_WIDTH.value) // 8
-        Clock(dut.clk, 4, unit="ns").start(start_high=False)
-        self.source = AxiStreamSource(AxiStreamBus.from_prefix(dut, "s_axis"), dut.clk, dut.rst)
-        self.rng = np.random.default_rng(cocotb.RANDOM_SEED)
+        self.bytes = self.width // 8
         self.writes: list[tuple[int, int, int, int]] = []
         self.mon = None
 
@@ -40,13 +37,7 @@ class TB:
                                     int(d.param_wr_w.value)))
 
     async def reset(self):
-        d = self.dut
-        d.start.value = 0
-        d.k.value = 0
-        d.rst.value = 1
-        await ClockCycles(d.clk, 3)
-        d.rst.value = 0
-        await RisingEdge(d.clk)
+        await super().reset(start=0, k=0)
         if self.mon is None:
             self.mon = cocotb.start_soon(self.monitor())
 
@@ -73,8 +64,7 @@ class TB:
 @cocotb.parametrize(idle=[None, pause])
 async def run_test_params(dut, idle):
     tb = TB(dut)
-    if idle:
-        tb.source.set_pause_generator(idle())
+    tb.set_idle_generator(idle)
     await tb.reset()
     for k in sorted({1, 2, 3, tb.k_max - 1, tb.k_max} - {0}):
         await tb.run(k)
@@ -103,9 +93,5 @@ async def run_test_full_rate(dut):
                          ids=lambda v: str(v))
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_param_load(sim, preset, k_max, width, monkeypatch):
-    from pymodel.simenv import RTL, run_cocotb
-
-    monkeypatch.setenv("GAME_PRESET", preset)
-    run_cocotb(sim=sim, toplevel="param_load", test_module="test_param_load", test_dir=HERE,
-               parameters={**spec.rtl_parameters("param_load", preset, k_max), "DATA_WIDTH": width},
-               sources=[RTL / "param_load.v"])
+    run_module(sim, "param_load", HERE, preset=preset, k_max=k_max, monkeypatch=monkeypatch,
+               parameters={"DATA_WIDTH": width})

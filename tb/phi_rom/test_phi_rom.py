@@ -1,4 +1,4 @@
-"""phi_rom: every entry of the table on both ports equals pymodel.spec.phi_lut, one read per clock
+"""phi_rom: every entry of the table on both ports equals pymodel.core.spec.phi_lut, one read per clock
 with one cycle of latency; with en low the outputs hold; random addresses and enables, seed
 logged."""
 
@@ -9,20 +9,22 @@ from pathlib import Path
 
 import cocotb
 import pytest
-from cocotb.clock import Clock
 from cocotb.triggers import FallingEdge, ReadOnly, RisingEdge
+from common import TB as BaseTB
+from common import run_module
 
-from pymodel import spec
+from pymodel.core import spec
 
 HERE = Path(__file__).resolve().parent
 
 
-class TB:
+class TB(BaseTB):
+    """The ROM has no reset and no streams: the base gives the clock and the seed."""
+
     def __init__(self, dut):
-        self.dut = dut
+        super().__init__(dut, sources=(), sinks=())
         self.size = 1 << int(dut.ADDR_WIDTH.value)
         self.lut = [int(v) for v in spec.phi_lut()]
-        Clock(dut.clk, 4, unit="ns").start()
         dut.en.value = 0
         dut.addr_a.value = 0
         dut.addr_b.value = 0
@@ -52,8 +54,7 @@ async def run_test_every_entry_both_ports(dut):
 @cocotb.test()
 async def run_test_enable_holds_and_random_reads(dut):
     tb = TB(dut)
-    rng = random.Random(cocotb.RANDOM_SEED)
-    dut._log.info("seed %d", cocotb.RANDOM_SEED)
+    rng = random.Random(cocotb.RANDOM_SEED)  # (logged by the TB)
     held = await tb.cycle(3, 200, True)
     assert held == (tb.lut[3], tb.lut[200])
     for _ in range(20):  # en low: new addresses, old data
@@ -68,6 +69,4 @@ async def run_test_enable_holds_and_random_reads(dut):
 
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_phi_rom(sim):
-    from pymodel.simenv import run_cocotb
-
-    run_cocotb(sim=sim, toplevel="phi_rom", test_module="test_phi_rom", test_dir=HERE)
+    run_module(sim, "phi_rom", HERE)

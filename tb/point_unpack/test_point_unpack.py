@@ -1,4 +1,4 @@
-"""point_unpack (GetData's unpacking stage): point-buffer beats (pymodel.layout.pack_points) to one
+"""point_unpack (GetData's unpacking stage): point-buffer beats (pymodel.core.layout.pack_points) to one
 point per clock, compared with the packed points; partial last beats; idle x backpressure; full rate."""
 
 from __future__ import annotations
@@ -9,34 +9,24 @@ from pathlib import Path
 import cocotb
 import numpy as np
 import pytest
-from cocotb.clock import Clock
-from cocotb.triggers import ClockCycles, RisingEdge
-from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
-from common import edges_until, first_transfer, pack_rows, pause
+from cocotb.triggers import RisingEdge
+from cocotbext.axi import AxiStreamFrame
+from common import STALLS, edges_until, first_transfer, pack_rows, run_module
+from common import TB as BaseTB
 
-from pymodel import layout, spec
+from pymodel.core import layout, spec
 
 HERE = Path(__file__).resolve().parent
 
 
-class TB:
+class TB(BaseTB):
     def __init__(self, dut):
-        self.dut = dut
+        super().__init__(dut, byte_lanes={"m_axis": 1}, start_high=False)
         self.pr = spec.preset(os.environ["GAME_PRESET"])
-        self.bytes = int(dut.DATA_WIDTH.value) // 8
-        Clock(dut.clk, 4, unit="ns").start(start_high=False)
-        self.source = AxiStreamSource(AxiStreamBus.from_prefix(dut, "s_axis"), dut.clk, dut.rst)
-        self.sink = AxiStreamSink(AxiStreamBus.from_prefix(dut, "m_axis"), dut.clk, dut.rst, byte_lanes=1)
-        self.rng = np.random.default_rng(cocotb.RANDOM_SEED)
+        self.bytes = self.width // 8
 
     async def reset(self):
-        d = self.dut
-        d.start.value = 0
-        d.n.value = 0
-        d.rst.value = 1
-        await ClockCycles(d.clk, 3)
-        d.rst.value = 0
-        await RisingEdge(d.clk)
+        await super().reset(start=0, n=0)
 
     async def run(self, n):
         pr, d = self.pr, self.dut
@@ -57,13 +47,11 @@ class TB:
 
 
 @cocotb.test()
-@cocotb.parametrize(idle=[None, pause], backpressure=[None, pause])
+@cocotb.parametrize(**STALLS)
 async def run_test_points(dut, idle, backpressure):
     tb = TB(dut)
-    if idle:
-        tb.source.set_pause_generator(idle())
-    if backpressure:
-        tb.sink.set_pause_generator(backpressure())
+    tb.set_idle_generator(idle)
+    tb.set_backpressure_generator(backpressure)
     await tb.reset()
     for n in (1, 2, 3, 4, 5, 7, 8, 9, 100, 257):
         await tb.run(n)
@@ -84,9 +72,4 @@ async def run_test_full_rate(dut):
 @pytest.mark.parametrize("preset,width", [("exp5", 128), ("exp2", 128), ("exp5", 32)], ids=lambda v: str(v))
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_point_unpack(sim, preset, width, monkeypatch):
-    from pymodel.simenv import RTL, run_cocotb
-
-    monkeypatch.setenv("GAME_PRESET", preset)
-    run_cocotb(sim=sim, toplevel="point_unpack", test_module="test_point_unpack", test_dir=HERE,
-               parameters={**spec.rtl_parameters("point_unpack", preset, 1), "DATA_WIDTH": width},
-               sources=[RTL / "point_unpack.v"])
+    run_module(sim, "point_unpack", HERE, preset=preset, monkeypatch=monkeypatch, parameters={"DATA_WIDTH": width})

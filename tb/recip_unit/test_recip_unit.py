@@ -1,4 +1,4 @@
-"""recip_unit: e, q and the zero flag equal pymodel.fixed.reciprocal for every s, under
+"""recip_unit: e, q and the zero flag equal pymodel.core.fixed.reciprocal for every s, under
 idle x backpressure; edge values; throughput and the stated latency; tuser passes through."""
 
 from __future__ import annotations
@@ -9,30 +9,21 @@ from pathlib import Path
 import cocotb
 import numpy as np
 import pytest
-from cocotb.clock import Clock
-from cocotb.triggers import ClockCycles, RisingEdge
-from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
-from common import edges_until, first_transfer, pause
+from cocotb.triggers import ClockCycles
+from cocotbext.axi import AxiStreamFrame
+from common import STALLS, edges_until, first_transfer, run_module
+from common import TB as BaseTB
 
-from pymodel.fixed import reciprocal
+from pymodel.core.fixed import reciprocal
 
 HERE = Path(__file__).resolve().parent
 LATENCY = 16  # rtl/recip_unit.v header
 
 
-class TB:
+class TB(BaseTB):
     def __init__(self, dut):
-        self.dut = dut
+        super().__init__(dut, byte_lanes=1)
         self.s_width = int(dut.S_WIDTH.value)
-        Clock(dut.clk, 4, unit="ns").start()
-        self.source = AxiStreamSource(AxiStreamBus.from_prefix(dut, "s_axis"), dut.clk, dut.rst, byte_lanes=1)
-        self.sink = AxiStreamSink(AxiStreamBus.from_prefix(dut, "m_axis"), dut.clk, dut.rst, byte_lanes=1)
-
-    async def reset(self):
-        self.dut.rst.value = 1
-        await ClockCycles(self.dut.clk, 3)
-        self.dut.rst.value = 0
-        await RisingEdge(self.dut.clk)
 
     def expected(self, s):
         e, q, zero = reciprocal(np.array(s, dtype=np.int64))
@@ -46,16 +37,11 @@ class TB:
 
 
 @cocotb.test()
-@cocotb.parametrize(idle=[None, pause], backpressure=[None, pause])
+@cocotb.parametrize(**STALLS)
 async def run_test_values(dut, idle, backpressure):
     tb = TB(dut)
-    await tb.reset()
-    if idle:
-        tb.source.set_pause_generator(idle())
-    if backpressure:
-        tb.sink.set_pause_generator(backpressure())
-    rng = np.random.default_rng(cocotb.RANDOM_SEED)
-    dut._log.info("numpy seed %d", cocotb.RANDOM_SEED)
+    await tb.start(idle, backpressure)
+    rng = tb.rng
     s = tb.edge_values() + rng.integers(0, 1 << tb.s_width, 300).tolist()
     s += (rng.integers(1, 1 << 16, 100) >> rng.integers(0, 16, 100)).tolist()  # small s: left shifts
     user = [random.getrandbits(int(dut.USER_WIDTH.value)) for _ in s]
@@ -106,6 +92,4 @@ CASES = [dict(S_WIDTH=24, USER_WIDTH=8), dict(S_WIDTH=17, USER_WIDTH=1)]
 @pytest.mark.parametrize("parameters", CASES, ids=lambda p: f"s{p['S_WIDTH']}u{p['USER_WIDTH']}")
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_recip_unit(sim, parameters):
-    from pymodel.simenv import run_cocotb
-
-    run_cocotb(sim=sim, toplevel="recip_unit", test_module="test_recip_unit", test_dir=HERE, parameters=parameters)
+    run_module(sim, "recip_unit", HERE, parameters=parameters)

@@ -10,27 +10,36 @@ from pathlib import Path
 import cocotb
 import numpy as np
 import pytest
-from cocotb.clock import Clock
-from cocotb.triggers import ClockCycles, RisingEdge
-from cocotbext.axi import AxiSlaveWrite, AxiStreamBus, AxiStreamFrame, AxiStreamSource, AxiWriteBus
-from common import pause
+from cocotb.triggers import RisingEdge
+from cocotbext.axi import AxiSlaveWrite, AxiStreamFrame, AxiWriteBus
+from common import STALLS, run_module
+from common import TB as BaseTB
 from kmem_ps import GUARD, Ddr
 
 HERE = Path(__file__).resolve().parent
 
 
-class TB:
+class TB(BaseTB):
     def __init__(self, dut):
-        self.dut = dut
-        self.bytes = int(dut.DATA_WIDTH.value) // 8
+        super().__init__(dut, sinks=(), start_high=False)
+        self.bytes = self.width // 8
         self.max_burst = int(dut.MAX_BURST_LEN.value)
-        Clock(dut.clk, 4, unit="ns").start(start_high=False)
         self.ddr = Ddr(1 << 17)
-        self.rng = np.random.default_rng(cocotb.RANDOM_SEED)
         self.mem = AxiSlaveWrite(AxiWriteBus.from_prefix(dut, "m_axi"), dut.clk, dut.rst, target=self.ddr)
-        self.source = AxiStreamSource(AxiStreamBus.from_prefix(dut, "s_axis"), dut.clk, dut.rst)
         self.bursts: list[tuple[int, int]] = []
         self.mon = None
+
+    def set_idle_generator(self, gen=None):
+        """Gaps on the word stream in and on the memory's write responses."""
+        super().set_idle_generator(gen)
+        if gen:
+            self.mem.b_channel.set_pause_generator(gen())
+
+    def set_backpressure_generator(self, gen=None):
+        """The memory holds AW and W ready low (the writer has no stream out)."""
+        if gen:
+            self.mem.aw_channel.set_pause_generator(gen())
+            self.mem.w_channel.set_pause_generator(gen())
 
     async def monitor(self):
         d = self.dut
@@ -41,14 +50,7 @@ class TB:
                 assert int(d.m_axi_awburst.value) == 1 and 1 << int(d.m_axi_awsize.value) == self.bytes
 
     async def reset(self):
-        d = self.dut
-        d.start.value = 0
-        d.addr.value = 0
-        d.beats.value = 0
-        d.rst.value = 1
-        await ClockCycles(d.clk, 3)
-        d.rst.value = 0
-        await RisingEdge(d.clk)
+        await super().reset(start=0, addr=0, beats=0)
         if self.mon is None:
             self.mon = cocotb.start_soon(self.monitor())
 
@@ -83,15 +85,11 @@ class TB:
 
 
 @cocotb.test()
-@cocotb.parametrize(idle=[None, pause], backpressure=[None, pause])
+@cocotb.parametrize(**STALLS)
 async def run_test_blocks(dut, idle, backpressure):
     tb = TB(dut)
-    if idle:
-        tb.source.set_pause_generator(idle())
-        tb.mem.b_channel.set_pause_generator(idle())
-    if backpressure:
-        tb.mem.aw_channel.set_pause_generator(backpressure())
-        tb.mem.w_channel.set_pause_generator(backpressure())
+    tb.set_idle_generator(idle)
+    tb.set_backpressure_generator(backpressure)
     await tb.reset()
     b = tb.bytes
     cases = [(0x1000, 1), (0x2000 - b, 3), (0x3000 - 2 * b, tb.max_burst + 3), (0x5000, 129 * 64 // b)]
@@ -157,8 +155,5 @@ async def run_test_throughput(dut):
 @pytest.mark.parametrize("width,max_burst", [(128, 16), (64, 64), (512, 8)], ids=lambda v: str(v))
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_stat_writer(sim, width, max_burst):
-    from pymodel.simenv import RTL, run_cocotb
-
-    run_cocotb(sim=sim, toplevel="stat_writer", test_module="test_stat_writer", test_dir=HERE,
-               parameters={"DATA_WIDTH": width, "MAX_BURST_LEN": max_burst, "ADDR_WIDTH": 32, "LEN_WIDTH": 12},
-               sources=[RTL / "stat_writer.v"])
+    run_module(sim, "stat_writer", HERE,
+               parameters={"DATA_WIDTH": width, "MAX_BURST_LEN": max_burst, "ADDR_WIDTH": 32, "LEN_WIDTH": 12})

@@ -34,6 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .study import Study
+
 ROBOT_Z = 0.5
 ROBOT_RADIUS = 0.25
 BETA = 1.5
@@ -188,12 +190,12 @@ def plan(field: Field, start=START, goal=GOAL, step: float = STEP, max_steps: in
 def run(presets=("exp1", "exp3", "exp5"), k: int = 64, n: int = 30_000, seed: int = 0,
         km_iters: int = 10, em_iters: int = 25, scene: str = "boxes"):
     """Maps of the navigation scene for each preset, and the planned path on each."""
-    from . import experiments
+    from ..core.fitting import fit_map
 
     pts = nav_scene(n, seed, scene=scene)
     maps, paths = {}, {}
     for p in presets:
-        maps[p] = experiments.fit_map(pts, k, p, km_iters, em_iters)
+        maps[p] = fit_map(pts, k, p, km_iters, em_iters)
         paths[p] = plan(Field(maps[p].pi, maps[p].mu, maps[p].var, GOAL), scene=scene)
     return pts, maps, paths
 
@@ -240,3 +242,18 @@ def plot(path, pts: np.ndarray, maps: dict, paths: dict, title: str, scene: str 
     fig.suptitle(title)
     fig.tight_layout()
     save_png(fig, path)
+
+
+def study(presets=("exp1", "exp3", "exp5"), k: int = 64, n: int = 30_000, seed: int = 0, km_iters: int = 10,
+          em_iters: int = 25, scene: str = "boxes", quick: bool = False) -> Study:
+    """`game navigate`: maps of a scene for each preset and the path planned on each."""
+    if quick:
+        n, k, km_iters, em_iters = 6000, 24, 5, 8
+    pts, maps, paths = run(presets, k, n, seed, km_iters, em_iters, scene=scene)
+    title = f"GMM navigation, scene {scene}: {n} points, K={k}, maps {', '.join(presets)}"
+    rec = {"protocol": {"scene": scene, "n_points": n, "k": k, "km_iters": km_iters, "em_iters": em_iters,
+                        "seed": seed, "start": START, "goal": GOAL, "beta": BETA, "robot_radius": ROBOT_RADIUS},
+           "paths": {p: {"success": r.success, "reached": r.reached, "length_m": r.length, "clearance_m": r.clearance,
+                         "xy": r.xy.tolist()} for p, r in paths.items()}}
+    stem = "navigate" if scene == "boxes" else f"navigate-{scene}"
+    return Study(stem, markdown(paths, title), rec, lambda path: plot(path, pts, maps, paths, title, scene=scene))

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import fixed, float_ref
-from .quant import Grid, choose_fl
-from .spec import preset, preset_variant
+from ..core import fixed, float_ref
+from ..core.quant import Grid, choose_fl
+from ..core.spec import preset, preset_variant
 
 RULES = ("preset", "peak", "sigma1")
 
@@ -142,3 +142,39 @@ def study_floor(points_m: np.ndarray, k: int, preset_name: str, km_iters: int = 
         ll = float_ref.loglik(points_m, res.params)
         out[rule] = {"dloglik": ll - ll_ref, "d_floor": ll - ll_floor, "dropped": res.dropped[-1]}
     return out
+
+
+STUDIES = ("g_frac", "rules", "grid", "floor", "rstd")
+
+
+def run(kind: str, points_m: np.ndarray, k: int, presets, label: str, em_iters: int = 25, f_rstd=None):
+    """`game calibrate`: yields (line, record) per preset (per RStd fraction for "rstd") of the study ``kind``."""
+    n = points_m.shape[0]
+    for name in presets:
+        head = f"{label} N={n} K={k} {name}"
+        if kind == "grid":
+            r = study_grid(points_m, k, name, em_iters=em_iters)
+            yield (f"{head}: final loglik - float / - float at the grid's floor ("
+                   + ", ".join(f"{g} fl={tuple(r[g]['fl'])} sat={r[g]['saturated']} {r[g]['dloglik']:+.3f} / "
+                               f"{r[g]['d_floor']:+.3f}" for g in GRIDS) + ")"), r
+        elif kind == "floor":
+            r = study_floor(points_m, k, name, em_iters=em_iters)
+            yield (f"{head}: final loglik - float / - float at the grid's floor ("
+                   + ", ".join(f"{f} {r[f]['dloglik']:+.3f} / {r[f]['d_floor']:+.3f}" for f in fixed.FLOOR_RULES)
+                   + ")"), r
+        elif kind == "rstd":
+            r = study_rstd(points_m, k, name, f_rstd or [preset(name).f_rstd], em_iters=em_iters)
+            for row in r["rows"]:
+                yield (f"{head} f_rstd={row['f_rstd']}{' (spec)' if row['f_rstd'] == r['spec_f_rstd'] else ''} "
+                       f"sigma_min={row['sigma_min_units']:.3g} units, A shift {row['a_rule']}: final loglik - float "
+                       f"{row['dloglik']:+.3f}, dropped {row['dropped']}"), row
+        elif kind == "rules":
+            r = study_g_rules(points_m, k, name, em_iters=em_iters)
+            yield (f"{head}: final loglik - float (" + ", ".join(f"{rule} {r[rule]['dloglik']:+.3f}" for rule in RULES)
+                   + ")"), r
+        elif kind == "g_frac":
+            r = calibrate_g(points_m, k, name, em_iters=em_iters)
+            yield (f"{name}: g_frac by Eq. 10 = {r['g_frac_eq10']} (spec: {r['g_frac_spec']}), {r['values']} values, "
+                   f"median g {r['g_median']:.3g}, max {r['g_max']:.3g}"), r
+        else:
+            raise ValueError(f"study must be one of {STUDIES}, not {kind!r}")

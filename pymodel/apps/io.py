@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .update import Params
+from ..core.update import Params
 
 
 class InputError(ValueError):

@@ -9,13 +9,12 @@ nav    see the navigation work; not here.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from .update import Params
+from ..core.update import Params
+from ..paths import shared_data_dir
 
 # Room: x in [0, 6], y in [0, 5], z (up) in [0, 2.8] metres.
 ROOM_LO = np.array([0.0, 0.0, 0.0])
@@ -132,16 +131,7 @@ SCENES = {"room": room}
 
 
 # ------------------------------------------------------------------ real data (../shared/data)
-def shared_data_dir() -> Path | None:
-    """``$GAME_SHARED_DATA``, else ``../shared/data`` beside the repository, if it exists."""
-    env = os.environ.get("GAME_SHARED_DATA")
-    cands = [Path(env)] if env else []
-    repo = Path(__file__).resolve().parent.parent
-    cands += [repo.parent / "shared" / "data", Path.cwd().parent / "shared" / "data"]
-    for c in cands:
-        if c.is_dir():
-            return c
-    return None
+
 
 
 TUM_FR3 = "tum_rgbd/fr3_long_office_household"

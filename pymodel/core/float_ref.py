@@ -166,7 +166,7 @@ def fit(
 ) -> FitResult:
     """Algorithm 3. ``tol``: stop EM when the mean log-likelihood changes by less than tol.
     ``init``/``seed``: see :func:`initial_params`. ``floor``: a variance floor (scalar or per axis,
-    m^2) above ``reg``, e.g. a fixed-point grid's resolution (pymodel.fixed.yardstick_floor_m)."""
+    m^2) above ``reg``, e.g. a fixed-point grid's resolution (pymodel.core.fixed.yardstick_floor_m)."""
     x = np.asarray(points, np.float64)
     p = initial_params(x, k, init, seed, km_iters)
     res = FitResult(params=p)

@@ -23,7 +23,7 @@ import numpy as np
 from scipy.optimize import minimize
 from scipy.spatial.transform import Rotation
 
-from .update import Params
+from ..core.update import Params
 
 LOG_2PI = float(np.log(2.0 * np.pi))
 EPS_ISO = 1e-3

@@ -1,5 +1,5 @@
 """`make regression`: whole frames on the RTL over scenes x K x N x presets x seeds, each pass
-checked bit-exact against pymodel.fixed, the final map against the float reference; and the TUM
+checked bit-exact against pymodel.core.fixed, the final map against the float reference; and the TUM
 odometry frames on the bit-exact model (sim "model"), which the RTL equals pass for pass.
 
 Verilator runs the large cases on a K_MAX = 128 build (one per preset), Icarus the small ones on
@@ -30,6 +30,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+
+from .. import paths
 
 LL_TOL = {"exp2": 0.05, "exp5": 0.2}
 LL_TOL_COARSE = {"exp2": 0.1, "exp5": 0.3}  # K <= 8
@@ -78,7 +80,6 @@ class Case:
 
 
 def cases(quick: bool = False) -> list[Case]:
-    from . import scenes
 
     big = [
         Case("room-90k-k128-exp5", "room", 90_000, 128, "exp5", "verilator"),
@@ -88,7 +89,7 @@ def cases(quick: bool = False) -> list[Case]:
         Case("room-90k-k128-exp2", "room", 90_000, 128, "exp2", "verilator"),
         Case("room-40k-k32-exp2-s3", "room", 40_000, 32, "exp2", "verilator", seed=3),
     ]
-    if scenes.shared_data_dir() is not None:
+    if paths.shared_data_dir() is not None:
         big += [
             Case("bunny-k64-exp5", "bunny", 40_000, 64, "exp5", "verilator"),
             Case("tum-fr3-30k-k128-exp5", "tum-fr3", 30_000, 128, "exp5", "verilator"),
@@ -110,16 +111,16 @@ def cases(quick: bool = False) -> list[Case]:
 
 
 def _tum_odometry_frames():
-    from . import odometry, scenes
+    from ..apps import odometry, scenes
 
-    return odometry.odometry_frames(scenes.shared_data_dir() / scenes.TUM_FR3)
+    return odometry.odometry_frames(paths.shared_data_dir() / scenes.TUM_FR3)
 
 
 def points_of(c: Case) -> tuple[np.ndarray, object]:
-    from . import odometry, scenes
+    from ..apps import odometry, scenes
 
     if c.scene == "tum-odo":  # the odometry's own clouds (game odometry)
-        root = scenes.shared_data_dir() / scenes.TUM_FR3
+        root = paths.shared_data_dir() / scenes.TUM_FR3
         return odometry.frame_cloud(root, _tum_odometry_frames()[c.frame][1], c.n), None
     if c.scene == "blobs":
         b = scenes.blobs(k=c.k, n=c.n, seed=c.seed, shuffle=False, equal=True)  # one initial mean per blob
@@ -128,7 +129,8 @@ def points_of(c: Case) -> tuple[np.ndarray, object]:
 
 
 def run_case(c: Case) -> dict:
-    from . import cosim, fixed, float_ref, spec
+    from ..core import fixed, float_ref, spec
+    from . import cosim
 
     t0 = time.perf_counter()
     pts, _ = points_of(c)
@@ -207,7 +209,7 @@ def table(rows: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m pymodel.regression", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m pymodel.hw.regression", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="two small cases (a smoke test of the harness)")
     ap.add_argument("--only", help="run only cases whose name contains this")
     ap.add_argument("--out-dir", default="out")
@@ -237,7 +239,7 @@ def main(argv=None) -> int:
 
 
 def report(rows: list[dict], wall: float, out: Path) -> int:
-    from .io import write_json
+    from ..apps.io import write_json
 
     text = table(rows)
     failed = [r["name"] for r in rows if not r["ok"]]

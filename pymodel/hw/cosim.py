@@ -1,15 +1,14 @@
 """Full-system co-simulation: whole frames of Algorithm 3 on the RTL (kmem_top), driven by the
 Python PS of tb/kmem_ps.py under Icarus or Verilator, every pass checked bit-exact against
-pymodel.fixed; and the frame-rate model built on the measured cycle counts.
+pymodel.core.fixed; and the frame-rate model built on the measured cycle counts.
 
 :func:`fit` is the ``--backend rtl`` of ``game fit``: same inputs and outputs as
-:func:`pymodel.fixed.fit` (it runs that very schedule, with the pass on the RTL), plus the
+:func:`pymodel.core.fixed.fit` (it runs that very schedule, with the pass on the RTL), plus the
 hardware record (cycles per pass, the check, the wall-time split).
 """
 
 from __future__ import annotations
 
-import json
 import os
 import tempfile
 import threading
@@ -19,13 +18,15 @@ from pathlib import Path
 
 import numpy as np
 
-from . import fixed, spec
-from .quant import Grid
-from .simenv import REPO, rtl_sources, run_cocotb
-from .update import Params
+from ..core import fixed, spec
+from ..core.quant import Grid
+from ..paths import TB
+from .jobdir import ENV as JOB_ENV
+from .jobdir import JobDir
+from .simenv import rtl_sources, run_cocotb
 
-TB_DIR = REPO / "tb" / "kmem_top"
-HDL = REPO / "tb" / "hdl"
+TB_DIR = TB / "kmem_top"
+HDL = TB / "hdl"
 DATA_WIDTH = 128  # the ZCU102's HP ports
 # the cocotb runner makes every signal public (--public-flat-rw), which costs Verilator most of its
 # optimisations; the PS only needs the top level's ports and parameters (and the DDR model's array,
@@ -102,11 +103,12 @@ def _follow(path: Path, progress, stop: threading.Event) -> None:
 
 class PassChecker(threading.Thread):
     """The bit-exact check of a co-simulated frame, in the host process: follows the pass records
-    tb/kmem_top/frame.py writes to job/passes and compares each with pymodel.fixed.run_pass integer
-    for integer while the simulator runs on. The first mismatch is kept (with pass, component and
-    field) and written to job/abort.txt, which stops the frame at its next pass."""
+    tb/kmem_top/frame.py writes to the job folder (pymodel.hw.jobdir) and compares each with
+    pymodel.core.fixed.run_pass integer for integer while the simulator runs on. The first mismatch is
+    kept (with pass, component and field) and sent back as the job's abort, which stops the frame at
+    its next pass."""
 
-    def __init__(self, job: Path, pr: spec.Preset):
+    def __init__(self, job: JobDir, pr: spec.Preset):
         super().__init__(daemon=True)
         self.job, self.pr = job, pr
         self.done = threading.Event()  # the simulation has ended: check what is left, then stop
@@ -116,15 +118,10 @@ class PassChecker(threading.Thread):
         self.t_check = 0.0
         self.z = None
 
-    def _check(self, i: int, f: Path) -> None:
-        r = np.load(f)
+    def _check(self, i: int) -> None:
+        alg, hw, got = self.job.read_pass(i)
         if self.z is None:
-            self.z = np.load(self.job / "z.npy")
-        g_frac, a_sh = int(r["g_frac"]), int(r["a_shift"])
-        hw = fixed.FixedParams(mu=r["mu"], rstd=r["rstd"], w=r["w"], g_frac=None if g_frac < 0 else g_frac,
-                               a_shift=None if a_sh < 0 else a_sh, km_shift=tuple(int(v) for v in r["km_shift"]))
-        got = fixed.Stats(eta=r["eta"], rho=r["rho"], tau=r["tau"], dropped=int(r["dropped"]), points=int(r["points"]))
-        alg = str(r["alg"])
+            self.z = self.job.read_points()
         t0 = time.perf_counter()
         want = fixed.run_pass(self.pr, self.z, hw, alg)
         self.t_check += time.perf_counter() - t0
@@ -136,18 +133,18 @@ class PassChecker(threading.Thread):
                 more = f" and {len(bad) - 1} more" if len(bad) > 1 else ""
                 self.error = (f"pass {i} ({alg}): RTL statistics differ from the model (model vs RTL) at "
                               f"{bad[0]}{more}")
-                (self.job / "abort.txt").write_text(f"stopped by the host's check: {self.error}")
+                self.job.abort(f"stopped by the host's check: {self.error}")
 
     def run(self) -> None:
         i = 0
         while True:
-            f = self.job / "passes" / f"{i:04d}.npz"
+            f = self.job.pass_path(i)
             if f.exists():
                 try:
-                    self._check(i, f)
+                    self._check(i)
                 except Exception as e:  # a broken record must fail the frame, not just end this thread
                     self.error = f"pass {i}: the check could not run: {type(e).__name__}: {e}"
-                    (self.job / "abort.txt").write_text(f"stopped by the host's check: {self.error}")
+                    self.job.abort(f"stopped by the host's check: {self.error}")
                     return
                 i += 1
             elif self.done.is_set() and not f.exists():  # (a record may land between the two looks)
@@ -173,15 +170,14 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
         raise ValueError(f"K = {k} does not fit a K_MAX = {k_max} build")
     x = np.asarray(points_m, np.float64)
     with tempfile.TemporaryDirectory(prefix="game-cosim-", dir=work_dir) as tmp:
-        job = Path(tmp)
-        np.save(job / "points.npy", x)
-        (job / "job.json").write_text(json.dumps({
-            "k": k, "preset": pr.name, "km_iters": km_iters, "em_iters": em_iters, "tol": tol, "init": init,
-            "seed": seed, "g_rule": g_rule, "check": check, "track_ll": track_ll, "corrupt_pass": corrupt_pass}))
+        job = JobDir(tmp)
+        job.write_job({"k": k, "preset": pr.name, "km_iters": km_iters, "em_iters": em_iters, "tol": tol,
+                       "init": init, "seed": seed, "g_rule": g_rule, "check": check, "track_ll": track_ll,
+                       "corrupt_pass": corrupt_pass}, x)
         stop = threading.Event()
         follower = None
         if progress:
-            follower = threading.Thread(target=_follow, args=(job / "progress.txt", progress, stop), daemon=True)
+            follower = threading.Thread(target=_follow, args=(job.progress_path, progress, stop), daemon=True)
             follower.start()
         checker = PassChecker(job, pr)
         if check:
@@ -192,8 +188,8 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
                        parameters=build_parameters(pr.name, k_max, data_width, x.shape[0]),
                        sources=[HDL / "kmem_sys.v", HDL / "ddr_model.v", *rtl_sources("kmem_top")],
                        testcase="run_frame",
-                       extra_env={"GAME_JOB": str(job), "COCOTB_LOG_LEVEL": os.environ.get("COCOTB_LOG_LEVEL",
-                                                                                             "WARNING")},
+                       extra_env={JOB_ENV: str(job.root),
+                                  "COCOTB_LOG_LEVEL": os.environ.get("COCOTB_LOG_LEVEL", "WARNING")},
                        build_tag="frame-",
                        verilator_args=VERILATOR_FAST)
         except AssertionError as e:
@@ -202,9 +198,8 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
                 checker.join()
             if checker.error:
                 raise RuntimeError(f"co-simulation: {checker.error}") from None
-            done = (job / "progress.txt").read_text().splitlines() if (job / "progress.txt").exists() else []
-            why = (job / "error.txt").read_text() if (job / "error.txt").exists() else f"{e} (see the log above)"
-            raise RuntimeError(f"co-simulation failed after {len(done)} pass(es): {why}") from None
+            why = job.error() or f"{e} (see the log above)"
+            raise RuntimeError(f"co-simulation failed after {job.passes_done()} pass(es): {why}") from None
         finally:
             stop.set()
             if follower:
@@ -216,9 +211,7 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
             if checker.error:
                 raise RuntimeError(f"co-simulation: {checker.error}")
         wall = time.perf_counter() - t0
-        out = json.loads((job / "result.json").read_text())
-        m = np.load(job / "map.npz")
-        params = Params(pi=m["pi"], mu=m["mu"], var=m["var"])
+        out, params = job.read_result()
     res = RtlFit(params=params, grid=Grid.from_dict(out["grid"]))
     res.algs, res.loglik, res.empty, res.dropped = out["algs"], out["loglik"], out["empty"], out["dropped"]
     res.extra.update(out["extra"])
@@ -231,3 +224,34 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
     out["sim"] = sim
     res.hw = out
     return res
+
+
+def table3(points_m: np.ndarray, ks, preset_name: str = "exp5", sim: str = "verilator", k_max: int | None = None,
+           clock_mhz: float = 250.0, km_iters: int = 10, em_iters: int = 25) -> dict:
+    """Table III from the co-simulation: per K one K-means and one EM pass on ``points_m``, their cycles,
+    ms per pass at ``clock_mhz`` and the frame rate of a (km_iters + em_iters)-pass frame, with the
+    paper's figures (pymodel.paper) beside them. Returns {"rows", "table" (markdown), "notes"}."""
+    from .. import paper
+
+    rows, notes = [], []
+    for k in ks:
+        res = fit(points_m, k, preset_name, 1, 1, sim=sim, k_max=k_max)
+        cyc = res.hw["cycles"]
+        if len(set(cyc)) != 1:
+            notes.append(f"K={k}: passes differ in length {cyc}")
+        per_pass = max(cyc)
+        frame = frame_time([per_pass] * (km_iters + em_iters), points_m.shape[0], clock_mhz)
+        rows.append({"k": k, "n": int(points_m.shape[0]), "cycles_per_pass": per_pass,
+                     "cycles_per_point": per_pass / points_m.shape[0], "ms_per_pass": per_pass / (clock_mhz * 1e3),
+                     **frame, "mismatches": res.hw["mismatches"], "k_max": res.hw["k_max"]})
+    h = paper.HEADLINE
+    lines = [f"Table III from the co-simulation ({sim}, K_MAX = {rows[0]['k_max']}, N = {rows[0]['n']}, "
+             f"{clock_mhz:g} MHz, {km_iters} K-means + {em_iters} EM passes)", "",
+             "| K | cycles per pass | cycles per point | ms per pass | IP fps | system fps (PS model) "
+             "| GAME (paper) ms per pass / fps |",
+             "|---:|---:|---:|---:|---:|---:|---|"]
+    for r in rows:
+        lines.append(f"| {r['k']} | {r['cycles_per_pass']:,} | {r['cycles_per_point']:.3f} | {r['ms_per_pass']:.3f} "
+                     f"| {r['ip_fps']:.1f} | {r['system_fps']:.1f} | {h['ms_per_pass']} / {h['fps']:g} |")
+    lines += ["", paper.table3_note()]
+    return {"rows": rows, "sim": sim, "table": "\n".join(lines), "notes": notes}

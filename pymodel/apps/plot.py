@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .update import Params
+from ..core.update import Params
 
 
 def save_png(fig, path) -> None:

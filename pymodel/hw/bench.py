@@ -27,8 +27,9 @@ def _memory(k: int) -> dict:
     """Peak traced memory of one EM pass at N ~ 300K: bounded by the chunk, not by N x K."""
     import tracemalloc
 
-    from . import fixed, float_ref, scenes
-    from .quant import Grid
+    from ..apps import scenes
+    from ..core import fixed, float_ref
+    from ..core.quant import Grid
 
     pts = scenes.depth_camera_room()  # unfiltered: ~300K points
     n = int(pts.shape[0])
@@ -84,16 +85,18 @@ def _cosim(pts, k, km, em, repeats, rows) -> dict:
     return out
 
 
-def run_bench(args) -> int:
+def run_bench(n: int = 90_000, k: int = 128, km_iters: int = 10, em_iters: int = 25, repeats: int = 3,
+              cosim: bool = True) -> dict:
+    """The benchmark; prints as it goes and returns the report (``make bench`` writes it to out/bench.json)."""
     from sklearn.cluster import KMeans
     from sklearn.exceptions import ConvergenceWarning
     from sklearn.mixture import GaussianMixture
 
-    from . import fixed, float_ref, scenes
-    from .io import write_json
+    from ..apps import scenes
+    from ..core import fixed, float_ref
 
-    pts = scenes.room(args.n)
-    k, km, em = args.k, args.km_iters, args.em_iters
+    pts = scenes.room(n)
+    km, em = km_iters, em_iters
     mu0 = float_ref.initial_means(pts, k)
 
     def run_fixed():
@@ -111,7 +114,7 @@ def run_bench(args) -> int:
 
     rows = {}
     for name, fn in (("fixed_exp5", run_fixed), ("float_ref", run_float), ("sklearn", run_sklearn)):
-        ts = _time(fn, args.repeats)
+        ts = _time(fn, repeats)
         rows[name] = {"median_s": statistics.median(ts), "runs_s": ts}
         print(f"{name:12s} median {rows[name]['median_s']:7.2f} s per frame  (runs: "
               + ", ".join(f"{t:.2f}" for t in ts) + ")", flush=True)
@@ -121,11 +124,8 @@ def run_bench(args) -> int:
     print(f"\nframe: N={pts.shape[0]} K={k} passes {km} K-means + {em} EM; ratios to scikit-learn (same run):")
     for name, r in rows.items():
         print(f"  {name:12s} {r['ratio_vs_sklearn']:6.2f} x")
-    cos = None if args.no_cosim else _cosim(pts, k, km, em, args.repeats, rows)
+    cos = _cosim(pts, k, km, em, repeats, rows) if cosim else None
     mem = _memory(k)
-    report = {"cosim": cos, "memory": mem, "n_points": int(pts.shape[0]), "k": k, "km_iters": km, "em_iters": em,
-              "repeats": args.repeats, "machine": platform.platform(), "cpu_count": __import__("os").cpu_count(),
-              "numpy": np.__version__, "results": rows}
-    write_json(args.out, report)
-    print(f"wrote {args.out}")
-    return 0
+    return {"cosim": cos, "memory": mem, "n_points": int(pts.shape[0]), "k": k, "km_iters": km, "em_iters": em,
+            "repeats": repeats, "machine": platform.platform(), "cpu_count": __import__("os").cpu_count(),
+            "numpy": np.__version__, "results": rows}

@@ -414,7 +414,7 @@ def fit(
     passes the RTL here; the schedule and every PS step stay this function's).
     ``var_floor`` (m^2): a floor of the user's, applied above the grid's own (``floor_rule``).
     ``grid``: use this grid instead of the spec's (:meth:`Grid.fit`); for the design studies of
-    pymodel.calibrate. Its KM_SHIFT must be within the preset's range. ``preset_name`` may also be
+    pymodel.apps.calibrate. Its KM_SHIFT must be within the preset's range. ``preset_name`` may also be
     a Preset (spec.preset_variant, for the same studies); ``a_rule``: see :func:`quantize_params`;
     ``floor_rule``: the grid's variance floor, "cell12" (the spec's: one cell's quantisation noise,
     1/12 unit^2), "rstd" (RStd's largest code, sigma_min^2) or "none" (reg_covar only), see :data:`FLOOR_RULES`.

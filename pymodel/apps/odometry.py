@@ -16,8 +16,10 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from . import experiments, register
+from ..core import fitting
+from . import register
 from .io import depth_to_cloud, read_tum_camera, voxel_downsample_to
+from .study import Study
 
 GT_MAX_DT = 0.02
 
@@ -97,7 +99,7 @@ def run(root: Path, n_points: int = 30_000, k: int = 128, max_frames: int | None
         preset_name, init = CONFIGS[label]
         maps = []
         for c in clouds:
-            maps.append(experiments.fit_map(c, k, preset_name, km_iters if init == "interval" else 0,
+            maps.append(fitting.fit_map(c, k, preset_name, km_iters if init == "interval" else 0,
                                             em_iters, init=init, seed=seed))
             bar.update()
         r = Run(label)
@@ -163,3 +165,16 @@ def plot(path, runs: dict, gt_xyz, title: str) -> None:
     fig.suptitle(title + " (top-down)")
     fig.tight_layout()
     save_png(fig, path)
+
+
+def study(root: Path, n_points: int = 30_000, k: int = 128, max_frames: int | None = None, km_iters: int = 10,
+          em_iters: int = 25, seed: int = 0, quick: bool = False) -> Study:
+    """`game odometry` on the TUM sequence in ``root``."""
+    if quick:
+        n_points, k, max_frames, km_iters, em_iters = 3000, 16, 3, 3, 5
+    runs, gt, ts = run(root, n_points, k, max_frames, km_iters=km_iters, em_iters=em_iters, seed=seed)
+    title = f"TUM fr3/long_office_household: {len(gt)} frames, N~{n_points} per frame, K={k}"
+    rec = {"protocol": {"n_points": n_points, "k": k, "frames": len(gt), "km_iters": km_iters, "em_iters": em_iters,
+                        "seed": seed, "timestamps": ts},
+           "groundtruth_xyz": gt, "runs": {lab: r.__dict__ for lab, r in runs.items()}}
+    return Study("odometry", markdown(runs, title), rec, lambda path: plot(path, runs, gt, title))

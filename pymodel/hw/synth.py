@@ -11,14 +11,16 @@ import sys
 import time
 from pathlib import Path
 
-from . import spec
-from .io import write_json
+from .. import paper
+from ..apps.io import write_json
+from ..core import spec
 from .simenv import RTL, RTL_MODULES
 
 SOURCES = RTL_MODULES
 ZCU102 = {"LUT": 274_080, "FF": 548_160, "DSP": 2_520, "BRAM": 1_824}
 DEFAULT_SH_U = -4  # the RTL default (kmem_top, kmem_core, calprob, calprob_pe)
-PAPER_TABLE2 = {"LUT": 0.64, "FF": 0.08, "DSP": 0.20, "BRAM": 0.09}  # GAME at K = 128
+# GAME at K = 128 (Table II), fractions
+PAPER_TABLE2 = {key.upper(): v / 100.0 for key, v in paper.TABLE2.items()}
 
 
 def script(preset: str, k_max: int, top: str = "kmem_top", share: bool = False, flatten: bool = False) -> str:
@@ -99,7 +101,7 @@ def parse_modules(text: str) -> list[dict]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m pymodel.synth", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m pymodel.hw.synth", description=__doc__.splitlines()[0])
     ap.add_argument("--preset", default="exp5")
     ap.add_argument("--k", type=int, default=128)
     ap.add_argument("--top", default="kmem_top", choices=sorted(SOURCES))

@@ -19,21 +19,11 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from . import fixed, float_ref, register, spec
-from .update import Params
-
-PAPER_TABLE1 = {  # rotation (deg), translation (mm): Table I of the paper
-    "exp1": (0.432, 0.526), "exp2": (0.434, 0.528), "exp3": (0.641, 0.67),
-    "exp4": (0.453, 0.569), "exp5": (0.462, 0.587), "exp6": (0.61, 0.655),
-}
-
-
-def fit_map(points: np.ndarray, k: int, preset_name: str, km_iters: int = 10, em_iters: int = 25,
-            init: str = "interval", seed: int = 0) -> Params:
-    """A map in metres with the float reference (exp1) or the bit-exact model (exp2..exp6)."""
-    if spec.preset(preset_name).is_float:
-        return float_ref.fit(points, k, km_iters, em_iters, track_ll=False, init=init, seed=seed).params
-    return fixed.fit(points, k, preset_name, km_iters, em_iters, track_ll=False, init=init, seed=seed).params
+from .. import paper
+from ..core import spec
+from ..core.fitting import fit_map
+from . import register
+from .study import Study
 
 
 def random_transform(rng: np.random.Generator, max_deg: float = 15.0, max_t: float = 0.05) -> np.ndarray:
@@ -165,13 +155,13 @@ def markdown_paired(pair: dict, title: str, ref: str = "exp1") -> str:
             f"| preset | rotation − {ref} (deg), mean | 95 % interval | translation − {ref} (mm), mean "
             "| 95 % interval | paper: rotation − float | paper: translation − float |",
             "|---|---:|---|---:|---|---:|---:|"]
-    pref = PAPER_TABLE1[ref]
+    pref = paper.TABLE1[ref]
 
     def ci(v):
         return "—" if v is None else f"[{v[0]:+.4f}, {v[1]:+.4f}]"
 
     for p, s in pair.items():
-        pr, pt = PAPER_TABLE1.get(p, (float("nan"), float("nan")))
+        pr, pt = paper.TABLE1.get(p, (float("nan"), float("nan")))
         rows.append(f"| {p} | {s['rot_diff_mean']:+.4f} | {ci(s['rot_ci95'])} | "
                     f"{s['trans_diff_mean']:+.4f} | {ci(s['trans_ci95'])} | "
                     f"{pr - pref[0]:+.3f} | {pt - pref[1]:+.3f} |")
@@ -184,7 +174,7 @@ def markdown(summary: dict, title: str) -> str:
             " paper rotation | paper translation |",
             "|---|---:|---:|---:|---:|---:|---:|"]
     for p, s in summary.items():
-        pr, pt = PAPER_TABLE1.get(p, (float("nan"), float("nan")))
+        pr, pt = paper.TABLE1.get(p, (float("nan"), float("nan")))
         rows.append(f"| {p} | {s['rot_mean']:.3f} | {s['rot_median']:.3f} | {s['trans_mean']:.3f} | "
                     f"{s['trans_median']:.3f} | {pr} | {pt} |")
     return "\n".join(rows)
@@ -203,10 +193,40 @@ def plot_errors(path, errs: dict, title: str) -> None:
     for ax, key, lab in ((axes[0], "rot_deg", "rotation error (deg)"), (axes[1], "trans_mm", "translation error (mm)")):
         ax.boxplot([errs[n][key] for n in names], showfliers=False)
         ax.set_xticks(range(1, len(names) + 1), names)
-        ax.plot(range(1, len(names) + 1), [PAPER_TABLE1.get(n, (np.nan, np.nan))[key == "trans_mm"] for n in names],
+        ax.plot(range(1, len(names) + 1), [paper.TABLE1.get(n, (np.nan, np.nan))[key == "trans_mm"] for n in names],
                 "r*", label="paper (mean)")
         ax.set_ylabel(lab)
         ax.legend()
     fig.suptitle(title)
     fig.tight_layout()
     save_png(fig, path)
+
+
+def study_table1(bunny_dir: Path, k: int = 64, trials: int = 100, presets=None, seed: int = 0, km_iters: int = 10,
+                 em_iters: int = 25, pair_trials: int = 10, jobs: int = 2, quick: bool = False) -> Study:
+    """`game table1`: the protocol above on the bunny in ``bunny_dir`` (and its real scan pair)."""
+    from .io import load_cloud, voxel_downsample_to
+
+    pts = load_cloud(bunny_dir / "reconstruction" / "bun_zipper.ply")
+    if quick:
+        pts = voxel_downsample_to(pts, 4000)
+        trials, k, km_iters, em_iters, pair_trials = min(trials, 2), min(k, 16), 3, 5, 1
+    presets = list(presets or spec.preset_names())
+    errs = table1(pts, k, trials, presets, seed, km_iters, em_iters, processes=jobs)
+    summ = summarise(errs)
+    title = f"Table I: bunny N={pts.shape[0]} K={k}, {trials} trials (+-15 deg, +-5 cm), seed {seed}"
+    text = markdown(summ, title)
+    pair = paired(errs)
+    if pair:
+        text += "\n\n" + markdown_paired(pair, f"Paired: each preset's error minus float's on the same {trials} "
+                                                f"moved clouds")
+    rec = {"protocol": {"n_points": int(pts.shape[0]), "k": k, "trials": trials, "seed": seed, "km_iters": km_iters,
+                        "em_iters": em_iters}, "summary": summ, "paired": pair, "errors": errs}
+    if pair_trials and (bunny_dir / "data" / "bun045.ply").exists():
+        perrs = scan_pair_errors(bunny_dir, k, presets, pair_trials, seed + 1, km_iters, em_iters)
+        psum = summarise(perrs)
+        text += "\n\n" + markdown(psum, f"Real scans bun045 -> bun000 (partial overlap), K={k}, {pair_trials} starts "
+                                         f"at the ground truth perturbed by up to +-{PAIR_PERTURB[0]:g} deg, "
+                                         f"+-{PAIR_PERTURB[1] * 100:g} cm")
+        rec["scan_pair"] = {"summary": psum, "errors": perrs}
+    return Study("table1", text, rec, lambda path: plot_errors(path, errs, title))

@@ -1,0 +1,162 @@
+"""Build a map from a cloud with any backend, and its report: what `game fit` does, as functions.
+
+Backends: ``float`` (the float64 reference, pymodel.core.float_ref), ``fixed`` (the bit-exact model,
+pymodel.core.fixed) and ``rtl`` (every pass on the RTL in co-simulation, pymodel.hw.cosim). This is
+the one module that reaches every layer (core, apps for inputs, hw for the RTL); the CLI calls it.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .apps.io import InputError
+from .core import float_ref, spec
+
+BACKENDS = ("float", "fixed", "rtl")
+
+
+def load_points(input_path: str | None = None, scene: str | None = None, n: int | None = None, seed: int = 0,
+                camera: str | None = None, drop_invalid: bool = False, max_depth: float | None = None) -> np.ndarray:
+    """The cloud to map, (N, 3) metres: a named scene, a point-cloud file, or a depth PNG with its
+    camera file; voxel-filtered to about ``n`` points when given. Raises InputError."""
+    from .apps import io, scenes
+
+    if max_depth is not None and not (max_depth > 0 and np.isfinite(max_depth)):
+        raise InputError(f"--max-depth must be a positive depth in metres, got {max_depth}")
+    if scene:
+        pts = scenes.load_scene(scene, n_target=n, seed=seed, max_depth=max_depth)
+    else:
+        path = Path(input_path)
+        if path.suffix.lower() == ".png":
+            if not camera:
+                raise InputError(f"{path}: a depth PNG needs --camera camera.txt (fx fy cx cy depth_scale)")
+            cam = io.read_tum_camera(camera)
+            pts = io.depth_to_cloud(path, cam["fx"], cam["fy"], cam["cx"], cam["cy"], cam["depth_scale"], max_depth)
+        else:
+            if max_depth is not None:
+                raise InputError("--max-depth applies to depth images (.png with --camera), not to point clouds")
+            pts = io.load_cloud(path, drop_invalid=drop_invalid)
+        if n:
+            pts = io.voxel_downsample_to(pts, n)
+    return io.check_points(pts)
+
+
+@dataclass
+class FitSettings:
+    """Everything a fit depends on besides the points (the CLI's options of `game fit`)."""
+
+    k: int
+    backend: str = "fixed"
+    preset: str | None = None
+    km_iters: int = 10
+    em_iters: int = 25
+    tol: float | None = None
+    init: str = "interval"
+    seed: int = 0
+    var_floor: float | None = None
+    sim: str = "verilator"
+    k_max: int | None = None
+    clock_mhz: float = 250.0
+
+    def validate(self, n_points: int) -> None:
+        """Raise InputError with a one-line message for anything out of range."""
+        kmax = spec.k_max()
+        if self.backend not in BACKENDS:
+            raise InputError(f"backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
+        if not 1 <= self.k <= kmax:
+            raise InputError(f"K must be in 1..{kmax}, got {self.k}")
+        if n_points > spec.n_max():
+            raise InputError(f"N = {n_points} exceeds the supported maximum {spec.n_max()} (use --n to filter)")
+        if self.k > n_points:
+            raise InputError(f"K = {self.k} exceeds the number of points N = {n_points}")
+        if self.km_iters + self.em_iters == 0:
+            raise InputError("nothing to do: --km-iters and --em-iters are both 0")
+        if self.var_floor is not None:
+            if not (self.var_floor > 0 and np.isfinite(self.var_floor)):
+                raise InputError(f"--var-floor must be a positive variance in m^2, got {self.var_floor}")
+            if self.backend == "rtl":
+                raise InputError("--var-floor applies to the float and fixed backends (the RTL's PS uses the "
+                                 "grid's floor)")
+        pr = spec.preset(self.preset)
+        if self.backend in ("fixed", "rtl") and pr.is_float:
+            raise InputError(f"preset {pr.name} is the float preset; use --backend float")
+        if self.backend == "rtl" and self.k_max is not None and not self.k <= self.k_max <= kmax:
+            raise InputError(f"--k-max must be in K..{kmax} (K = {self.k}), got {self.k_max}")
+
+    @property
+    def preset_name(self) -> str:
+        return "exp1" if self.backend == "float" else spec.preset(self.preset).name
+
+
+def fit(points: np.ndarray, s: FitSettings, progress=None):
+    """Run Algorithm 3 on ``points`` with the settings' backend; returns the backend's fit result
+    (``params`` in metres, per-pass ``loglik``, ``dropped``, ``empty``; fixed and rtl: ``grid``,
+    ``extra``; rtl: ``hw``). Raises InputError for bad settings, RuntimeError if the co-simulation
+    fails or a pass differs from the model."""
+    from .core import fixed
+
+    s.validate(points.shape[0])
+    if s.backend == "float":
+        return float_ref.fit(points, s.k, s.km_iters, s.em_iters, tol=s.tol, init=s.init, seed=s.seed,
+                             progress=progress, floor=s.var_floor or 0.0)
+    if s.backend == "rtl":
+        from .hw import cosim
+
+        return cosim.fit(points, s.k, s.preset, s.km_iters, s.em_iters, tol=s.tol, init=s.init, seed=s.seed,
+                         sim=s.sim, k_max=s.k_max, progress=progress)
+    return fixed.fit(points, s.k, s.preset, s.km_iters, s.em_iters, tol=s.tol, init=s.init, seed=s.seed,
+                     progress=progress, var_floor=s.var_floor)
+
+
+def report(res, points: np.ndarray, s: FitSettings, source: str, wall_s: float) -> dict:
+    """The JSON report of a fit (README: what `game fit --report` writes)."""
+    out = {
+        "backend": s.backend,
+        "preset": s.preset_name,
+        "input": source,
+        "n_points": int(points.shape[0]),
+        "k": s.k,
+        "passes": {"km": res.algs.count("km"), "em": res.algs.count("em")},
+        "algs": res.algs,
+        "loglik": res.loglik,
+        "final_loglik": res.loglik[-1],
+        "dropped_points": res.dropped,
+        "empty_components": res.empty,
+        "live_components": int((res.params.pi > 0).sum()),
+        "reg_covar_m2": float_ref.REG_COVAR,
+        "wall_s": round(wall_s, 3),
+    }
+    if s.backend == "float":
+        out.update(var_floor_m2=[s.var_floor or 0.0] * 3, warnings=[])
+    else:
+        out.update(grid=res.grid.as_dict(), z_saturated=res.extra["z_saturated"],
+                   grid_health=res.extra["grid_health"], var_floor_m2=res.extra["var_floor_m2"],
+                   warnings=res.extra["warnings"])
+    if s.backend == "rtl":
+        out["rtl"] = rtl_report(res.hw, s.clock_mhz)
+    return out
+
+
+def rtl_report(hw: dict, clock_mhz: float) -> dict:
+    """The co-simulation's part of a fit report: cycles, fps, the bit-exact check, wall times."""
+    from .hw import cosim
+
+    return {
+        "sim": hw["sim"], "k_max": hw["k_max"], "data_width": hw["data_width"],
+        "cycles_per_pass": hw["cycles"], "cycles_total": int(sum(hw["cycles"])),
+        "bit_exact": {"checked_passes": len(hw["cycles"]) if hw["checked"] else 0,
+                      "mismatches": hw["mismatches"]},
+        "fps": cosim.frame_time(hw["cycles"], hw["n"], clock_mhz),
+        "wall_s": {k: round(v, 3) if isinstance(v, float) else v for k, v in hw["wall_s"].items()},
+    }
+
+
+def fit_with_report(points: np.ndarray, s: FitSettings, source: str, progress=None):
+    """fit() and report() together: (result, report)."""
+    t0 = time.perf_counter()
+    res = fit(points, s, progress)
+    return res, report(res, points, s, source, time.perf_counter() - t0)

@@ -1,0 +1,99 @@
+"""Everything the `game` command prints or writes, in one place: one-line messages on stderr, the
+summaries on stdout, and the output files (maps, reports, plots, experiment records), each written
+atomically (pymodel.apps.io)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .apps import io
+
+
+def error(msg: str) -> None:
+    print(f"game: error: {msg}", file=sys.stderr)
+
+
+def warning(msg: str) -> None:
+    print(f"game: warning: {msg}", file=sys.stderr)
+
+
+def note(msg: str) -> None:
+    print(f"game: {msg}", file=sys.stderr)
+
+
+def line(text: str = "") -> None:
+    print(text, flush=True)
+
+
+# ------------------------------------------------------------------ game fit
+def write_fit(res, points: np.ndarray, report: dict, out: str | None, report_path: str | None,
+              plot_path: str | None) -> list[str]:
+    """The map (.gmm), the JSON report and the plot, those asked for; returns what was written."""
+    from .apps.plot import plot_map
+
+    if out:
+        io.write_gmm(out, res.params)
+    if report_path:
+        io.write_json(report_path, report)
+    if plot_path:
+        plot_map(plot_path, points, res.params, title=f"{report['input']}: {report['backend']} {report['preset']}, "
+                                                      f"K={report['k']}, N={report['n_points']}")
+    return [f for f in (out, report_path, plot_path) if f]
+
+
+def print_fit(report: dict, written: list[str]) -> None:
+    if report["backend"] == "rtl":
+        print_rtl(report["rtl"])
+    print(f"{report['backend']}/{report['preset']}: N={report['n_points']} K={report['k']} passes "
+          f"km={report['passes']['km']} em={report['passes']['em']} loglik={report['final_loglik']:.4f} "
+          f"dropped(last)={report['dropped_points'][-1]} live={report['live_components']} wall={report['wall_s']:.1f}s")
+    if written:
+        print("wrote " + ", ".join(written))
+
+
+def print_rtl(r: dict) -> None:
+    cyc = r["cycles_per_pass"]
+    print(f"rtl ({r['sim']}, K_MAX={r['k_max']}, {r['data_width']}-bit AXI): cycles per pass " +
+          " ".join(str(c) for c in cyc))
+    f = r["fps"]
+    chk = r["bit_exact"]
+    print(f"  bit-exact vs pymodel.core.fixed: {chk['checked_passes']} passes checked, {chk['mismatches']} mismatches")
+    print(f"  total {f['cycles_total']} cycles = {f['ip_ms']:.3f} ms at {f['clock_mhz']:g} MHz "
+          f"({f['ms_per_pass_mean']:.3f} ms per pass): {f['ip_fps']:.1f} fps for the IP alone; "
+          f"{f['system_fps']:.1f} fps with the PS model ({f['ps_us_per_pass']:g} us per pass + "
+          f"{f['ps_ns_per_point']:g} ns per point, docs/cosim.md)")
+
+
+# ------------------------------------------------------------------ experiments and records
+def write_study(out_dir: str | Path, study) -> None:
+    """An experiment's markdown (printed and <stem>.md), JSON record and figure, in ``out_dir``."""
+    out = Path(out_dir)
+    print(study.text)
+    io.write_json(out / f"{study.stem}.json", study.record)
+    io.atomic_write(out / f"{study.stem}.md", study.text + "\n")
+    names = [out / f"{study.stem}.json", out / f"{study.stem}.md"]
+    if study.plot:
+        study.plot(out / f"{study.stem}.png")
+        names.append(out / f"{study.stem}.png")
+    print("wrote " + ", ".join(str(n) for n in names))
+
+
+def write_json(path: str | Path | None, obj) -> None:
+    if path:
+        io.write_json(path, obj)
+
+
+def write_text(path: str | Path, text: str) -> None:
+    io.atomic_write(path, text)
+
+
+def print_transform(T: np.ndarray, score: float, iterations: int, success: bool) -> None:
+    np.savetxt(sys.stdout, T, fmt="%.9f")
+    print(f"score {score:.6f}  iterations {iterations}  {'converged' if success else 'NOT converged'}")
+
+
+def transform_text(T: np.ndarray) -> str:
+    return "\n".join(" ".join(f"{v:.9f}" for v in row) for row in T) + "\n"
