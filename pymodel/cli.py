@@ -96,7 +96,7 @@ def cmd_calibrate(args) -> int:
     from .apps import calibrate, scenes
 
     pts = scenes.load_scene(args.scene, n_target=args.n, seed=args.seed, max_depth=args.max_depth)
-    kind = next((k for k in ("rules", "grid", "floor", "rstd") if getattr(args, k)), "g_frac")
+    kind = next((k for k in ("rules", "grid", "floor", "rstd", "far") if getattr(args, k)), "g_frac")
     rows = []
     for text, rec in calibrate.run(kind, pts, args.k, [args.preset] if args.preset else spec.fixed_preset_names(),
                                    args.scene, em_iters=args.em_iters, f_rstd=args.f_rstd):
@@ -230,6 +230,8 @@ def build_parser() -> argparse.ArgumentParser:
     cg.add_argument("--rules", action="store_true", help="compare the per-pass g_frac rules instead")
     cg.add_argument("--floor", action="store_true",
                     help="compare UpdateParam's variance floors (one cell's noise, RStd's, none) instead")
+    cg.add_argument("--far", action="store_true",
+                    help="compare the far-point rules (dropped as in the paper, nearest by L1 or L2 in sigma)")
     cg.add_argument("--rstd", action="store_true",
                     help="compare RStd fractions (--f-rstd) with the A_SHIFT rule and a fixed A shift instead")
     c.add_argument("--f-rstd", type=lambda v: [int(x) for x in v.split(",")], default=None,

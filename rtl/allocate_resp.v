@@ -6,14 +6,17 @@
  * AllocateResp (docs/numerics.md sections 4 and 5): responsibilities of one point.
  *
  * Input, per point: K_MAX values of BW_V bits. In EM mode (alg = 0) value k is
- * g_k (low BW_G bits); in K-means mode (alg = 1) it is the squared distance D_k
- * (low BW_DIST bits). Components k >= k_active take no part.
+ * {L_k, g_k} (g in the low BW_G bits, the far word L above it); in K-means mode
+ * (alg = 1) it is the squared distance D_k (low BW_DIST bits). Components
+ * k >= k_active take no part.
  *   EM: s = sum g_k (adder tree); e, q = reciprocal of s (recip_unit);
- *       r_k = min(rnd(g_k * q, 16 + e - BW_R), 2^BW_R - 1); s = 0 gives r = 0
- *       and tuser (dropped) = 1.
- *   Km: k* = argmin D_k (comparator tree, ties to the lowest index);
- *       r_k* = 2^BW_R - 1, all other r_k = 0; never dropped.
- * Both trees run on every point; alg (held for a pass) picks the result.
+ *       r_k = min(rnd(g_k * q, 16 + e - BW_R), 2^BW_R - 1). A far point (s = 0)
+ *       goes wholly to k* = argmin L_k (the comparator tree on L, ties to the
+ *       lowest index): r_k* = 2^BW_R - 1, the others 0; if every L is
+ *       2^BW_L - 1 (no component with w > 0) r = 0. tuser (far) = 1 either way.
+ *   Km: k* = argmin D_k (the comparator tree on D, ties to the lowest index);
+ *       r_k* = 2^BW_R - 1, all other r_k = 0; tuser = 0.
+ * Both trees run on every point; alg (held for a pass) picks the key and the result.
  * One point per clock; the pipeline advances when its output register is free
  * (backpressure stalls it, nothing is lost). tlast passes through.
  * Latency: LATENCY = LEVELS + 18 cycles, LEVELS = clog2(K_MAX): one input
@@ -25,8 +28,10 @@ module allocate_resp #
     parameter K_MAX = 4,
     // g width (EM)
     parameter BW_G = 16,
-    // squared-distance width (K-means)
+    // squared-distance width (K-means); also the comparator key width, so at least BW_L
     parameter BW_DIST = 20,
+    // far-word width (EM)
+    parameter BW_L = 11,
     // responsibility width
     parameter BW_R = 8,
     // s width
@@ -50,7 +55,7 @@ module allocate_resp #
     output wire                        s_axis_tready,
 
     /*
-     * Responsibilities out; tuser = dropped (s = 0)
+     * Responsibilities out; tuser = far (s = 0, EM)
      */
     output wire [K_MAX*BW_R-1:0]       m_axis_tdata,
     output wire                        m_axis_tuser,
@@ -59,7 +64,8 @@ module allocate_resp #
     input  wire                        m_axis_tready
 );
 
-localparam BW_V = BW_G > BW_DIST ? BW_G : BW_DIST;
+localparam BW_V = BW_G + BW_L > BW_DIST ? BW_G + BW_L : BW_DIST;
+localparam [BW_L-1:0] L_DEAD = {BW_L{1'b1}};
 localparam KW = $clog2(K_MAX + 1);
 localparam IXW = K_MAX > 1 ? $clog2(K_MAX) : 1;
 localparam LEVELS = $clog2(K_MAX);
@@ -67,11 +73,23 @@ localparam KP = 1 << LEVELS;  // leaves, padded to a power of two
 localparam [BW_R-1:0] R_ONE = {BW_R{1'b1}};
 // sideband carried alongside the trees and through the reciprocal: g vector, tlast
 localparam SIDE_W = K_MAX * BW_G + 1;
-localparam NODE_W = 1 + BW_S + BW_DIST + 1 + IXW;  // valid, sum, min distance, min-is-real, argmin
+localparam NODE_W = 1 + BW_S + BW_DIST + 1 + IXW;  // valid, sum, min key, min-is-real, argmin
 
 initial begin
-    if (K_MAX < 1 || BW_S < BW_G + LEVELS || BW_R > 16) begin
-        $error("bad parameters: need K_MAX >= 1, BW_S >= BW_G + clog2(K_MAX), BW_R <= 16 (instance %m)");
+    if (K_MAX < 1) begin
+        $error("K_MAX must be >= 1 (instance %m)");
+        $finish;
+    end
+    if (BW_S < BW_G + LEVELS) begin
+        $error("BW_S (%0d) must hold the sum of K_MAX g's: BW_G + clog2(K_MAX) (instance %m)", BW_S);
+        $finish;
+    end
+    if (BW_R > 16) begin
+        $error("BW_R (%0d) must not exceed the reciprocal's 16 bits (instance %m)", BW_R);
+        $finish;
+    end
+    if (BW_L > BW_DIST) begin
+        $error("BW_DIST (%0d) is the comparator key and must hold BW_L (%0d) (instance %m)", BW_DIST, BW_L);
         $finish;
     end
 end
@@ -100,10 +118,12 @@ generate
         wire active = k < K_MAX && k < k_active;
         wire [BW_V-1:0] v = k < K_MAX ? s_axis_tdata[(k < K_MAX ? k : 0)*BW_V +: BW_V] : {BW_V{1'b0}};
         wire [BW_S-1:0] g_leaf = active ? BW_S'(v[BW_G-1:0]) : {BW_S{1'b0}};
+        // the comparator's key: the distance D (K-means) or the far word L (EM)
+        wire [BW_DIST-1:0] key = alg ? v[BW_DIST-1:0] : BW_DIST'(v[BW_G +: BW_L]);
         always @(posedge clk) begin
             if (advance) begin
-                // a leaf: valid, its g (as a partial sum), its distance, whether it competes, its index
-                leaf_reg[k*NODE_W +: NODE_W] <= {s_axis_tvalid, g_leaf, v[BW_DIST-1:0], active, IXW'(k)};
+                // a leaf: valid, its g (as a partial sum), its key, whether it competes, its index
+                leaf_reg[k*NODE_W +: NODE_W] <= {s_axis_tvalid, g_leaf, key, active, IXW'(k)};
             end
             if (rst) begin
                 leaf_reg[k*NODE_W + NODE_W - 1] <= 1'b0;
@@ -160,22 +180,24 @@ wire [NODE_W-1:0] root = level[LEVELS][NODE_W-1:0];
 wire root_valid = root[NODE_W-1];
 wire [BW_S-1:0] root_sum = root[NODE_W-2 -: BW_S];
 wire [IXW-1:0] root_ix = root[IXW-1:0];
+// EM: the least far word belongs to a live component (w > 0), so a far point has somewhere to go
+wire root_live = root[IXW+1 +: BW_DIST] != BW_DIST'(L_DEAD);
 
 // ---------------------------------------------------------------- reciprocal of s (carries g, tlast, k*)
 wire [23:0] rq_data;
-wire [SIDE_W+IXW-1:0] rq_user;
+wire [SIDE_W+IXW:0] rq_user;
 wire rq_tlast_unused;
 wire rq_valid;
 wire out_free;
 
 recip_unit #(
     .S_WIDTH(BW_S),
-    .USER_WIDTH(SIDE_W + IXW)
+    .USER_WIDTH(SIDE_W + IXW + 1)
 ) recip_inst (
     .clk(clk),
     .rst(rst),
     .s_axis_tdata(root_sum),
-    .s_axis_tuser({root_ix, side_reg[LEVELS]}),
+    .s_axis_tuser({root_live, root_ix, side_reg[LEVELS]}),
     .s_axis_tlast(1'b0),
     .s_axis_tvalid(root_valid),
     .s_axis_tready(recip_ready),
@@ -192,6 +214,7 @@ wire [15:0] rq_q = rq_data[15:0];
 wire [K_MAX*BW_G-1:0] rq_g = rq_user[K_MAX*BW_G-1:0];
 wire        rq_last = rq_user[K_MAX*BW_G];
 wire [IXW-1:0] rq_ix = rq_user[SIDE_W +: IXW];
+wire        rq_live = rq_user[SIDE_W + IXW];
 
 // tlast travels in the sideband; the top two bits of the reciprocal word are 0
 // verilator lint_off UNUSED
@@ -216,10 +239,12 @@ generate
         // round half up: add half of the shift's weight, then shift (r_shift >= 16 - BW_R >= 0)
         wire [BW_G+16:0] rounded = ({1'b0, prod} + ((BW_G+17)'(1) << r_shift >> 1)) >> r_shift;
         wire [BW_R-1:0] r_em = rounded > (BW_G+17)'(R_ONE) ? R_ONE : rounded[BW_R-1:0];
-        wire [BW_R-1:0] r_km = rq_ix == IXW'(k) ? R_ONE : {BW_R{1'b0}};
+        // K-means, and a far point in EM: everything to the winner of the comparator tree
+        wire [BW_R-1:0] r_one_hot = rq_ix == IXW'(k) ? R_ONE : {BW_R{1'b0}};
+        wire [BW_R-1:0] r_far = rq_live ? r_one_hot : {BW_R{1'b0}};
         always @(posedge clk) begin
             if (out_free && rq_valid) begin
-                m_data_reg[k*BW_R +: BW_R] <= alg ? r_km : (rq_zero ? {BW_R{1'b0}} : r_em);
+                m_data_reg[k*BW_R +: BW_R] <= alg ? r_one_hot : (rq_zero ? r_far : r_em);
             end
         end
     end

@@ -6,11 +6,11 @@
  * CalProb (docs/numerics.md sections 3 and 5): K_MAX processing elements, one
  * point per clock.
  *
- * PE k (gen_pe[k], rtl/calprob_pe.v) computes, for the point z, g_k (EM) or
- * the exact squared distance D_k (K-means), and the output word k (BW_V
- * bits) is that value. The 3 * K_MAX phi look-ups (three per PE) are served
- * by ceil(3 * K_MAX / 2) dual-port ROMs (gen_phi_rom[r], rtl/phi_rom.v: one
- * block RAM each), look-ups 2r and 2r + 1 on ROM r.
+ * PE k (gen_pe[k], rtl/calprob_pe.v) computes, for the point z, g_k and the
+ * far word L_k (EM) or the exact squared distance D_k (K-means), and the output
+ * word k (BW_V bits) is {L_k, g_k} or D_k. The 3 * K_MAX phi look-ups (three
+ * per PE) are served by ceil(3 * K_MAX / 2) dual-port ROMs (gen_phi_rom[r],
+ * rtl/phi_rom.v: one block RAM each), look-ups 2r and 2r + 1 on ROM r.
  * A = sat(rnd(w * rstd0 * rstd1 * rstd2, min(a_shift, SH_A_MAX)), 32) is formed
  * here when the parameters are written (param_wr_*), not per point, and stored
  * in the PE; a_shift (A_SHIFT) must be stable while they are written.
@@ -26,13 +26,22 @@
  */
 module calprob #
 (
+    // processing elements (components evaluated in parallel)
     parameter K_MAX = 4,
+    // point coordinate bits (signed)
     parameter BW_Z = 8,
+    // mean bits (signed), at most BW_Z
     parameter BW_MU = 8,
+    // RStd = 1/sigma bits (unsigned)
     parameter BW_RSTD = 8,
+    // weight bits (unsigned)
     parameter BW_PI = 8,
+    // g bits (unsigned)
     parameter BW_G = 16,
+    // K-means squared-distance bits, with room for the KM_SHIFT scale
     parameter BW_DIST = 20,
+    // far-word bits (EM: L = the sum of the three table indices)
+    parameter BW_L = 11,
     // mu LSB = 2^SH_MU grid units
     parameter SH_MU = 0,
     // u = rnd(|d| * rstd, SH_U); negative: shift left
@@ -79,8 +88,10 @@ module calprob #
     input  wire                    m_axis_tready
 );
 
-localparam BW_V = BW_G > BW_DIST ? BW_G : BW_DIST;
+// output word per component: {L, g} in EM, D in K-means
+localparam BW_V = BW_G + BW_L > BW_DIST ? BW_G + BW_L : BW_DIST;
 localparam KIW = K_MAX > 1 ? $clog2(K_MAX) : 1;
+// the amplitude A: 32 bits, a window on the exact product of BW_AF bits
 localparam BW_A = 32;
 localparam BW_AF = BW_PI + 3 * BW_RSTD;
 // the phi table's address and word width (rtl/phi_rom.v checks them against rtl/phi_lut.vh)
@@ -91,8 +102,12 @@ localparam N_ROM = (N_LOOKUP + 1) / 2;
 localparam STAGES = 8;
 
 initial begin
-    if (K_MAX < 1 || BW_MU > BW_Z) begin
-        $error("bad parameters (instance %m)");
+    if (K_MAX < 1) begin
+        $error("K_MAX must be >= 1 (instance %m)");
+        $finish;
+    end
+    if (BW_MU > BW_Z) begin
+        $error("BW_MU (%0d) must not exceed BW_Z (%0d) (instance %m)", BW_MU, BW_Z);
         $finish;
     end
     if (SH_A_MAX != (BW_AF > BW_A ? BW_AF - BW_A : 0)) begin
@@ -139,6 +154,7 @@ generate
             .BW_RSTD(BW_RSTD),
             .BW_G(BW_G),
             .BW_DIST(BW_DIST),
+            .BW_L(BW_L),
             .BW_A(BW_A),
             .SH_MU(SH_MU),
             .SH_U(SH_U),
@@ -156,6 +172,7 @@ generate
             .wr_en(param_wr_en && param_wr_k == KIW'(k)),
             .wr_mu(param_wr_mu),
             .wr_rstd(param_wr_rstd),
+            .wr_live(param_wr_w != {BW_PI{1'b0}}),
             .wr_a(a_new),
             .z(s_axis_tdata),
             .phi_addr(phi_addr[3*k*PHI_AW +: 3*PHI_AW]),

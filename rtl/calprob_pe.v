@@ -3,47 +3,58 @@
 `default_nettype none
 
 /*
- * One processing element of CalProb (docs/numerics.md sections 3 and 5): the
+ * One processing element of CalProb (docs/numerics.md sections 3, 4 and 5): the
  * value of one component for one point per clock, in 8 pipeline stages.
  *
  * For the point z:
  *   d[j]  = z[j] - (mu[j] << SH_MU)
- *   EM:  u[j] = sat(rnd(|d[j]| * rstd[j], SH_U), 15 bits); phi[j] = PHI[u[j] >> SH_LUT]
- *        Phi = rnd(rnd(phi0 * phi1, 16) * phi2, 16); g = sat(rnd(A * Phi, g_shift), BW_G)
+ *   EM:  u[j] = sat(rnd(|d[j]| * rstd[j], SH_U), 15 bits); i[j] = min(u[j] >> SH_LUT, 511)
+ *        phi[j] = PHI[i[j]]; Phi = rnd(rnd(phi0 * phi1, 16) * phi2, 16)
+ *        g = sat(rnd(A * Phi, g_shift), BW_G)
+ *        L = i0 + i1 + i2, or 2^BW_L - 1 if w = 0 (the far word: the L1 distance in sigma / 64;
+ *        AllocateResp gives a point with every g = 0 to the component of least L)
  *   Km:  D = sum_j d[j]^2 << 2 km_shift[j] (exact: every axis in the finest axis' unit)
- * and the output word (BW_V bits) is g (alg = 0) or D (alg = 1).
+ * and the output word (BW_V bits) is {L, g} (alg = 0) or D (alg = 1).
  * The |d| product of stage 2 is shared: its second operand is rstd (EM) or |d|
  * (K-means), so each axis needs one multiplier for both modes.
  *
  * The phi table is outside the PE (rtl/phi_rom.v, shared by two look-ups):
  * phi_addr is the stage-3 index, clamped to the last entry, which reads 0 like
  * every index beyond the table (pymodel/core/spec.py checks it); phi_data is the
- * ROM's output register, read with the same enable, so it is stage 4.
- * Stages: d; products; u and D; phi look-up (the ROM); t = phi0 phi1; Phi;
- * A * Phi; g with its shift, or D. Every stage moves on `advance` (CalProb's
- * pipeline control); the PE has no valid bits of its own.
- * The parameters (mu, rstd and the amplitude A = w rstd0 rstd1 rstd2, formed
- * by CalProb) are written on wr_en.
+ * ROM's output register, read with the same enable: stage 4.
+ * Stages (registers named <what>_q<stage>): 1 diff; 2 prod; 3 u and dist;
+ * 4 phi (the ROM) and far; 5 phi01; 6 big_phi; 7 g_full; 8 out. Every stage moves
+ * on `advance` (CalProb's pipeline control); the PE has no valid bits of its own.
+ * The parameters (mu, rstd, whether w > 0, and the amplitude A = w rstd0 rstd1
+ * rstd2 formed by CalProb) are written on wr_en.
  */
 module calprob_pe #
 (
+    // point coordinate bits (signed)
     parameter BW_Z = 8,
+    // mean bits (signed), at most BW_Z
     parameter BW_MU = 8,
+    // RStd = 1/sigma bits (unsigned)
     parameter BW_RSTD = 8,
+    // g bits (unsigned)
     parameter BW_G = 16,
+    // K-means squared-distance bits, with room for the KM_SHIFT scale
     parameter BW_DIST = 20,
+    // far-word bits: the sum of three table indices, and the all-ones marker of w = 0
+    parameter BW_L = 11,
+    // amplitude bits
     parameter BW_A = 32,
     // mu LSB = 2^SH_MU grid units
     parameter SH_MU = 0,
     // u = rnd(|d| * rstd, SH_U); negative: shift left
     parameter SH_U = -4,
-    // LUT index = u >> SH_LUT
+    // ROM index = u >> SH_LUT
     parameter SH_LUT = 5,
     // phi table: address and word width (rtl/phi_rom.v checks them against the table)
     parameter PHI_AW = 9,
     parameter PHI_BW = 16,
-    // output word width: max(BW_G, BW_DIST)
-    parameter BW_V = BW_G > BW_DIST ? BW_G : BW_DIST
+    // output word width: max(BW_G + BW_L, BW_DIST)
+    parameter BW_V = BW_G + BW_L > BW_DIST ? BW_G + BW_L : BW_DIST
 )
 (
     input  wire                    clk,
@@ -58,6 +69,7 @@ module calprob_pe #
     input  wire                    wr_en,
     input  wire [3*BW_MU-1:0]      wr_mu,
     input  wire [3*BW_RSTD-1:0]    wr_rstd,
+    input  wire                    wr_live,
     input  wire [BW_A-1:0]         wr_a,
 
     // the point entering stage 1
@@ -67,7 +79,7 @@ module calprob_pe #
     output wire [3*PHI_AW-1:0]     phi_addr,
     input  wire [3*PHI_BW-1:0]     phi_data,
 
-    // stage 8: g or D
+    // stage 8: {L, g} or D
     output wire [BW_V-1:0]         out
 );
 
@@ -79,16 +91,26 @@ localparam BW_M = BW_D + BW_MB;
 localparam BW_UI = 15;  // u, saturated
 localparam [BW_UI-1:0] U_MAX = {BW_UI{1'b1}};
 localparam [BW_UI-1:0] IDX_LAST = BW_UI'(2**PHI_AW - 1);
+localparam [BW_L-1:0] L_DEAD = {BW_L{1'b1}};
 
 initial begin
-    if (BW_MU > BW_Z || BW_UI - SH_LUT < PHI_AW) begin
-        $error("bad parameters (instance %m)");
+    if (BW_MU > BW_Z) begin
+        $error("BW_MU (%0d) must not exceed BW_Z (%0d) (instance %m)", BW_MU, BW_Z);
+        $finish;
+    end
+    if (BW_UI - SH_LUT < PHI_AW) begin
+        $error("the ROM index u >> SH_LUT must cover PHI_AW = %0d bits (instance %m)", PHI_AW);
+        $finish;
+    end
+    if (BW_L < PHI_AW + 2 || BW_V < BW_G + BW_L || BW_V < BW_DIST) begin
+        $error("BW_L must hold three table indices and BW_V both modes' words (instance %m)");
         $finish;
     end
 end
 
 reg signed [BW_MU-1:0] mu_reg [0:2];
 reg [BW_RSTD-1:0] rstd_reg [0:2];
+reg live_reg;
 reg [BW_A-1:0] a_reg;
 
 always @(posedge clk) begin
@@ -99,75 +121,85 @@ always @(posedge clk) begin
         rstd_reg[0] <= wr_rstd[0 +: BW_RSTD];
         rstd_reg[1] <= wr_rstd[BW_RSTD +: BW_RSTD];
         rstd_reg[2] <= wr_rstd[2*BW_RSTD +: BW_RSTD];
+        live_reg <= wr_live;
         a_reg <= wr_a;
     end
 end
 
-// stage 1: d
-reg signed [BW_D-1:0] d1 [0:2];
+// stage 1: d = z - mu
+reg signed [BW_D-1:0] diff_q1 [0:2];
 // stage 2: |d| * rstd (EM) or |d| * |d| (K-means), one multiplier per axis
-reg [BW_M-1:0] m2 [0:2];
-// stage 3: u, D
-reg [BW_UI-1:0] u3 [0:2];
-reg [BW_DIST-1:0] dist3;
-// stage 4: phi (the ROM registers); stage 5: t = phi0 phi1; stage 6: Phi; stage 7: A Phi; stage 8: out
-wire [PHI_BW-1:0] phi4 [0:2];
-reg [PHI_BW-1:0] t5, phi2_5;
-reg [PHI_BW-1:0] big6;
-reg [BW_A+PHI_BW-1:0] gf7;
-reg [BW_DIST-1:0] dist4, dist5, dist6, dist7;
-reg [BW_V-1:0] out8;
+reg [BW_M-1:0] prod_q2 [0:2];
+// stage 3: u (EM) and D (K-means)
+reg [BW_UI-1:0] u_q3 [0:2];
+reg [BW_DIST-1:0] dist_q3;
+// stage 4: phi (the ROM's registers) and the far word
+wire [PHI_BW-1:0] phi_q4 [0:2];
+reg [BW_L-1:0] far_q4, far_q5, far_q6, far_q7;
+// stage 5: phi0 phi1, phi2; stage 6: Phi; stage 7: A Phi; stage 8: the output word
+reg [PHI_BW-1:0] phi01_q5, phi2_q5;
+reg [PHI_BW-1:0] big_phi_q6;
+reg [BW_A+PHI_BW-1:0] g_full_q7;
+reg [BW_DIST-1:0] dist_q4, dist_q5, dist_q6, dist_q7;
+reg [BW_V-1:0] out_q8;
 
 genvar j;
 generate
     for (j = 0; j < 3; j = j + 1) begin : gen_dim
         wire signed [BW_Z-1:0] zj = z[j*BW_Z +: BW_Z];
         wire signed [BW_D-1:0] mu_g = BW_D'(mu_reg[j]) <<< SH_MU;
-        wire [BW_D-1:0] mag = d1[j][BW_D-1] ? BW_D'(-d1[j]) : BW_D'(d1[j]);
+        wire [BW_D-1:0] mag = diff_q1[j][BW_D-1] ? BW_D'(-diff_q1[j]) : BW_D'(diff_q1[j]);
         wire [BW_MB-1:0] m_b = alg ? BW_MB'(mag) : BW_MB'(rstd_reg[j]);
-        wire [BW_P-1:0] p2 = m2[j][BW_P-1:0];  // EM: < 2^BW_P
+        wire [BW_P-1:0] p2 = prod_q2[j][BW_P-1:0];  // EM: < 2^BW_P
         wire [BW_P+16:0] u_full = SH_U > 0 ? ({17'd0, p2} + ((BW_P+17)'(1) << (SH_U > 0 ? SH_U - 1 : 0))) >> SH_U
                                            : {17'd0, p2} << (SH_U < 0 ? -SH_U : 0);
-        wire [BW_UI-1:0] idx_full = u3[j] >> SH_LUT;
+        wire [BW_UI-1:0] idx_full = u_q3[j] >> SH_LUT;
         assign phi_addr[j*PHI_AW +: PHI_AW] = PHI_AW'(idx_full > IDX_LAST ? IDX_LAST : idx_full);
-        assign phi4[j] = phi_data[j*PHI_BW +: PHI_BW];
+        assign phi_q4[j] = phi_data[j*PHI_BW +: PHI_BW];
         always @(posedge clk) begin
             if (advance) begin
-                d1[j] <= BW_D'(zj) - mu_g;
-                m2[j] <= BW_M'(mag) * BW_M'(m_b);
-                u3[j] <= u_full > (BW_P+17)'(U_MAX) ? U_MAX : u_full[BW_UI-1:0];
+                diff_q1[j] <= BW_D'(zj) - mu_g;
+                prod_q2[j] <= BW_M'(mag) * BW_M'(m_b);
+                u_q3[j] <= u_full > (BW_P+17)'(U_MAX) ? U_MAX : u_full[BW_UI-1:0];
             end
         end
     end
 endgenerate
 
-wire [2*PHI_BW-1:0] t_full = phi4[0] * phi4[1];
-wire [2*PHI_BW-1:0] big_full = t5 * phi2_5;
-wire [BW_A+PHI_BW-1:0] g_prod = a_reg * big6;
-// K-means: each axis' d^2 in the finest axis' unit (BW_DIST leaves 2 * 3 bits for the scale)
-wire [BW_DIST-1:0] dsq0 = BW_DIST'(m2[0]) << {km_shift[1:0], 1'b0};
-wire [BW_DIST-1:0] dsq1 = BW_DIST'(m2[1]) << {km_shift[3:2], 1'b0};
-wire [BW_DIST-1:0] dsq2 = BW_DIST'(m2[2]) << {km_shift[5:4], 1'b0};
-wire [BW_A+PHI_BW:0] g_rnd = ({1'b0, gf7} + ((BW_A+PHI_BW+1)'(1) << g_shift >> 1)) >> g_shift;
-wire [BW_G-1:0] g8 = g_rnd > (BW_A+PHI_BW+1)'({BW_G{1'b1}}) ? {BW_G{1'b1}} : g_rnd[BW_G-1:0];
+wire [2*PHI_BW-1:0] t_full = phi_q4[0] * phi_q4[1];
+wire [2*PHI_BW-1:0] big_full = phi01_q5 * phi2_q5;
+wire [BW_A+PHI_BW-1:0] g_prod = a_reg * big_phi_q6;
+wire [BW_A+PHI_BW:0] g_rnd = ({1'b0, g_full_q7} + ((BW_A+PHI_BW+1)'(1) << g_shift >> 1)) >> g_shift;
+wire [BW_G-1:0] g_q8 = g_rnd > (BW_A+PHI_BW+1)'({BW_G{1'b1}}) ? {BW_G{1'b1}} : g_rnd[BW_G-1:0];
 localparam [2*PHI_BW-1:0] PHI_HALF = (2*PHI_BW)'(1) << (PHI_BW - 1);
+// K-means: each axis' d^2 in the finest axis' unit (BW_DIST leaves 2 * 3 bits for the scale)
+wire [BW_DIST-1:0] dsq0 = BW_DIST'(prod_q2[0]) << {km_shift[1:0], 1'b0};
+wire [BW_DIST-1:0] dsq1 = BW_DIST'(prod_q2[1]) << {km_shift[3:2], 1'b0};
+wire [BW_DIST-1:0] dsq2 = BW_DIST'(prod_q2[2]) << {km_shift[5:4], 1'b0};
+// the far word: the three clamped indices summed, the L1 distance in units of sigma / 64
+wire [BW_L-1:0] idx_sum = BW_L'(phi_addr[0 +: PHI_AW]) + BW_L'(phi_addr[PHI_AW +: PHI_AW])
+                        + BW_L'(phi_addr[2*PHI_AW +: PHI_AW]);
 
 always @(posedge clk) begin
     if (advance) begin
-        dist3 <= dsq0 + dsq1 + dsq2;
-        dist4 <= dist3;
-        t5 <= PHI_BW'((t_full + PHI_HALF) >> PHI_BW);
-        phi2_5 <= phi4[2];
-        dist5 <= dist4;
-        big6 <= PHI_BW'((big_full + PHI_HALF) >> PHI_BW);
-        dist6 <= dist5;
-        gf7 <= g_prod;
-        dist7 <= dist6;
-        out8 <= alg ? BW_V'(dist7) : BW_V'(g8);
+        dist_q3 <= dsq0 + dsq1 + dsq2;
+        dist_q4 <= dist_q3;
+        far_q4 <= live_reg ? idx_sum : L_DEAD;
+        phi01_q5 <= PHI_BW'((t_full + PHI_HALF) >> PHI_BW);
+        phi2_q5 <= phi_q4[2];
+        far_q5 <= far_q4;
+        dist_q5 <= dist_q4;
+        big_phi_q6 <= PHI_BW'((big_full + PHI_HALF) >> PHI_BW);
+        far_q6 <= far_q5;
+        dist_q6 <= dist_q5;
+        g_full_q7 <= g_prod;
+        far_q7 <= far_q6;
+        dist_q7 <= dist_q6;
+        out_q8 <= alg ? BW_V'(dist_q7) : BW_V'({far_q7, g_q8});
     end
 end
 
-assign out = out8;
+assign out = out_q8;
 
 endmodule
 

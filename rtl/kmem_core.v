@@ -27,6 +27,7 @@ module kmem_core #
     parameter BW_PI = 8,
     parameter BW_G = 16,
     parameter BW_DIST = 20,
+    parameter BW_L = 11,
     parameter BW_R = 8,
     parameter BW_S = 24,
     parameter SH_MU = 0,
@@ -77,7 +78,7 @@ module kmem_core #
 
 localparam KW = $clog2(K_MAX + 1);
 localparam KIW = K_MAX > 1 ? $clog2(K_MAX) : 1;
-localparam BW_V = BW_G > BW_DIST ? BW_G : BW_DIST;
+localparam BW_V = BW_G + BW_L > BW_DIST ? BW_G + BW_L : BW_DIST;  // CalProb's word: {L, g} or D
 localparam LATENCY = 8 + $clog2(K_MAX) + 18;
 // the point FIFO covers the responsibility pipeline at full rate, with room to spare
 localparam FIFO_DEPTH = 1 << $clog2(LATENCY + 4);
@@ -91,7 +92,7 @@ wire cp_last, cp_valid, ar_ready;
 
 calprob #(
     .K_MAX(K_MAX), .BW_Z(BW_Z), .BW_MU(BW_MU), .BW_RSTD(BW_RSTD), .BW_PI(BW_PI), .BW_G(BW_G),
-    .BW_DIST(BW_DIST), .SH_MU(SH_MU), .SH_U(SH_U), .SH_LUT(SH_LUT), .SH_A_MAX(SH_A_MAX)
+    .BW_DIST(BW_DIST), .BW_L(BW_L), .SH_MU(SH_MU), .SH_U(SH_U), .SH_LUT(SH_LUT), .SH_A_MAX(SH_A_MAX)
 ) calprob_inst (
     .clk(clk), .rst(rst), .alg(alg), .g_shift(g_shift), .a_shift(a_shift), .km_shift(km_shift),
     .param_wr_en(param_wr_en), .param_wr_k(param_wr_k), .param_wr_mu(param_wr_mu),
@@ -118,7 +119,7 @@ wire [K_MAX*BW_R-1:0] ar_data;
 wire ar_drop, ar_last, ar_valid, cs_r_ready;
 
 allocate_resp #(
-    .K_MAX(K_MAX), .BW_G(BW_G), .BW_DIST(BW_DIST), .BW_R(BW_R), .BW_S(BW_S)
+    .K_MAX(K_MAX), .BW_G(BW_G), .BW_DIST(BW_DIST), .BW_L(BW_L), .BW_R(BW_R), .BW_S(BW_S)
 ) allocate_resp_inst (
     .clk(clk), .rst(rst), .alg(alg), .k_active(k_active),
     .s_axis_tdata(cp_data), .s_axis_tlast(cp_last), .s_axis_tvalid(cp_valid), .s_axis_tready(ar_ready),

@@ -30,25 +30,33 @@
  */
 module kmem_top #
 (
+    // processing elements: the largest K a pass may have
     parameter K_MAX = 4,
+    // the numeric formats of a preset (docs/numerics.md section 11; `game spec --verilog PRESET`)
+    // point coordinate, mean, RStd, weight, g bits
     parameter BW_Z = 8,
     parameter BW_MU = 8,
     parameter BW_RSTD = 8,
     parameter BW_PI = 8,
     parameter BW_G = 16,
+    // K-means squared distance, far word, responsibility, s bits
     parameter BW_DIST = 20,
+    parameter BW_L = 11,
     parameter BW_R = 8,
     parameter BW_S = 24,
+    // mu LSB = 2^SH_MU grid units; u = rnd(|d| rstd, SH_U); ROM index = u >> SH_LUT
     parameter SH_MU = 0,
     parameter SH_U = -4,
     parameter SH_LUT = 5,
+    // the largest A shift that matters: max(0, BW_PI + 3 BW_RSTD - 32)
     parameter SH_A_MAX = 0,
+    // tau term pre-shift, and the accumulator widths (N <= 2^LOG2_N_MAX)
     parameter SH_TAU = 0,
     parameter ACC_ETA = 28,
     parameter ACC_RHO = 36,
     parameter ACC_TAU = 42,
     parameter LOG2_N_MAX = 20,
-    // AXI4 master
+    // AXI4 master: data and address bits, ID bits, the longest burst, the read FIFO's beats
     parameter DATA_WIDTH = 128,
     parameter ADDR_WIDTH = 40,
     parameter ID_WIDTH = 1,
@@ -125,22 +133,25 @@ module kmem_top #
     output wire                        m_axi_rready
 );
 
-localparam KW = $clog2(K_MAX + 1);
-localparam KIW = K_MAX > 1 ? $clog2(K_MAX) : 1;
-localparam NW = LOG2_N_MAX + 1;
-localparam BYTES = DATA_WIDTH / 8;
-localparam BSH = $clog2(BYTES);
-localparam EBZ = BW_Z <= 8 ? 1 : 2;
-localparam EBP = (BW_MU <= 8 && BW_RSTD <= 8 && BW_PI <= 8) ? 1 : 2;
-localparam PB = 4 * EBZ;  // bytes per point record
-localparam RB = 8 * EBP;  // bytes per parameter record
-localparam LEN_WIDTH = LOG2_N_MAX + 3;
-localparam SLW = $clog2((K_MAX + 1) * 64 / BYTES + 1);
+localparam KW = $clog2(K_MAX + 1);                  // bits of a component count 0..K_MAX
+localparam KIW = K_MAX > 1 ? $clog2(K_MAX) : 1;      // bits of a component index 0..K_MAX-1
+localparam NW = LOG2_N_MAX + 1;                      // bits of a point count 0..2^LOG2_N_MAX
+localparam BYTES = DATA_WIDTH / 8;                   // bytes per AXI beat
+localparam BSH = $clog2(BYTES);                      // bytes -> beats: >> BSH
+localparam EBZ = BW_Z <= 8 ? 1 : 2;                  // bytes per point element
+localparam EBP = (BW_MU <= 8 && BW_RSTD <= 8 && BW_PI <= 8) ? 1 : 2;  // bytes per parameter element
+localparam PB = 4 * EBZ;                             // bytes per point record (x, y, z, pad)
+localparam RB = 8 * EBP;                             // bytes per parameter record (mu 3, rstd 3, w, pad)
+localparam LEN_WIDTH = LOG2_N_MAX + 3;               // bits of a read length in beats
+localparam SLW = $clog2((K_MAX + 1) * 64 / BYTES + 1);  // bits of the statistics block's length in beats
 
 initial begin
-    if (DATA_WIDTH < 64 * EBP || DATA_WIDTH > 512 || (1 << BSH) != BYTES || ADDR_WIDTH > 63
-            || ADDR_WIDTH < 12) begin
-        $error("bad parameters (instance %m)");
+    if (DATA_WIDTH < 64 * EBP || DATA_WIDTH > 512 || (1 << BSH) != BYTES) begin
+        $error("DATA_WIDTH (%0d) must be a power of two from %0d to 512 bits (instance %m)", DATA_WIDTH, 64 * EBP);
+        $finish;
+    end
+    if (ADDR_WIDTH > 63 || ADDR_WIDTH < 12) begin
+        $error("ADDR_WIDTH (%0d) must be 12..63 (instance %m)", ADDR_WIDTH);
         $finish;
     end
 end
@@ -214,6 +225,10 @@ wire [63:0] core_data;
 
 wire go = state_reg == S_IDLE && start;
 wire param_done = state_reg == S_PARAM && !dma_err && !dma_busy && !pl_busy;
+// One read engine serves both reads: it starts on the parameter block at `go` (from S_IDLE) and on
+// the point buffer at `param_done` (from S_PARAM). The address and length are selected by the state
+// the engine is started FROM, one step ahead: S_PARAM selects the points, every other state the
+// parameters.
 wire dma_start = (go && cfg_ok) || param_done;
 wire [ADDR_WIDTH-1:0] dma_addr = state_reg == S_PARAM ? pts_addr[ADDR_WIDTH-1:0] : par_addr[ADDR_WIDTH-1:0];
 wire [LEN_WIDTH-1:0] dma_beats = state_reg == S_PARAM ? pts_beats : par_beats;
@@ -231,6 +246,8 @@ always @(posedge clk) begin
         cycles_reg <= cycles_reg + 1'b1;
     end
 
+    // DROPPED: snooped from the statistics stream on its way to the writer. The block is K records
+    // of 8 words, then the trailer, whose word 0 is the count of far points (s = 0): word 8 * K.
     if (core_valid && core_ready) begin
         word_cnt_reg <= word_cnt_reg + 1'b1;
         if (word_cnt_reg == {1'b0, k_active, 3'b000}) begin
@@ -355,7 +372,7 @@ point_unpack #(
 // ---------------------------------------------------------------- core
 kmem_core #(
     .K_MAX(K_MAX), .BW_Z(BW_Z), .BW_MU(BW_MU), .BW_RSTD(BW_RSTD), .BW_PI(BW_PI), .BW_G(BW_G),
-    .BW_DIST(BW_DIST), .BW_R(BW_R), .BW_S(BW_S), .SH_MU(SH_MU), .SH_U(SH_U), .SH_LUT(SH_LUT),
+    .BW_DIST(BW_DIST), .BW_L(BW_L), .BW_R(BW_R), .BW_S(BW_S), .SH_MU(SH_MU), .SH_U(SH_U), .SH_LUT(SH_LUT),
     .SH_A_MAX(SH_A_MAX), .SH_TAU(SH_TAU), .ACC_ETA(ACC_ETA), .ACC_RHO(ACC_RHO), .ACC_TAU(ACC_TAU), .CNT_WIDTH(NW)
 ) core_inst (
     .clk(clk), .rst(dp_rst), .alg(alg), .k_active(k_active), .g_shift(g_shift), .a_shift(a_shift),

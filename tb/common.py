@@ -121,7 +121,7 @@ def random_params(pr, rng, k):
     """FixedParams for k components of preset pr: sigmas from half a unit to 40 units of an 8-bit
     grid, component 0 at the top of every range, component 1 at the bottom with w = 0; A_SHIFT
     anywhere up to 2 beyond sh_A_max (the IP clamps it) and KM_SHIFT anywhere in its range."""
-    from pymodel.core import fixed
+    from pymodel.core import fixed, ip
 
     lo, hi = -(1 << (pr.bw_mu - 1)), (1 << (pr.bw_mu - 1)) - 1
     mu = rng.integers(lo, hi + 1, size=(k, 3))
@@ -132,18 +132,18 @@ def random_params(pr, rng, k):
     if k > 1:
         mu[1], rstd[1], w[1] = lo, 1, 0
     km = tuple(int(v) for v in rng.integers(0, pr.axis_shift_max + 1, 3))
-    fp = fixed.FixedParams(mu=mu, rstd=rstd, w=w, a_shift=int(rng.integers(0, pr.sh_A_max + 3)), km_shift=km)
+    fp = ip.FixedParams(mu=mu, rstd=rstd, w=w, a_shift=int(rng.integers(0, pr.sh_A_max + 3)), km_shift=km)
     fp.g_frac = fixed.choose_g_frac(pr, fp)
     return fp
 
 
 def drive_pass_settings(dut, pr, fp, alg: str) -> None:
     """Drive g_shift, a_shift and km_shift of a datapath module from the register values the PS
-    would write (pymodel.core.fixed.pass_registers). a_shift must be set before the parameters are
+    would write (pymodel.core.ip.pass_registers). a_shift must be set before the parameters are
     written: A is formed then."""
-    from pymodel.core import fixed
+    from pymodel.core import ip
 
-    regs = fixed.pass_registers(pr, fp, alg)
+    regs = ip.pass_registers(pr, fp, alg)
     dut.g_shift.value = regs["G_SHIFT"]
     dut.a_shift.value = regs["A_SHIFT"]
     dut.km_shift.value = regs["KM_SHIFT"]

@@ -20,7 +20,7 @@ from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge, with_timeout
 from cocotbext.axi import AxiBus, AxiLiteBus, AxiLiteMaster, AxiResp, AxiSlave
 
-from pymodel.core import fixed, layout, regmap, spec
+from pymodel.core import ip, layout, regmap, spec
 
 GUARD = 0xA5
 ALIGN = int(spec.raw()["limits"]["addr_align"])
@@ -107,7 +107,7 @@ class PassResult:
     status: int
     cycles: int
     dropped: int
-    stats: fixed.Stats | None
+    stats: ip.Stats | None
 
 
 class KmemPS:
@@ -199,15 +199,15 @@ class KmemPS:
     def load_points(self, z: np.ndarray) -> None:
         self.ddr.load(self.bufs.pts, layout.pack_points(self.pr, z))
 
-    def load_params(self, fp: fixed.FixedParams) -> None:
+    def load_params(self, fp: ip.FixedParams) -> None:
         self.ddr.load(self.bufs.par, layout.pack_params(self.pr, fp))
 
-    def read_stats(self, k: int) -> fixed.Stats:
+    def read_stats(self, k: int) -> ip.Stats:
         return layout.unpack_stats(self.ddr.dump(self.bufs.stat, self.pr.stats_block_bytes(k)), k)
 
     # -------------------------------------------------------------- passes
     async def program(self, n: int, k: int, shifts: dict | None = None) -> None:
-        """N, K, the pass settings (G_SHIFT, A_SHIFT, KM_SHIFT: pymodel.core.fixed.pass_registers; 0 if
+        """N, K, the pass settings (G_SHIFT, A_SHIFT, KM_SHIFT: pymodel.core.ip.pass_registers; 0 if
         not given) and the three base addresses."""
         b = self.bufs
         shifts = shifts or {"G_SHIFT": 0, "A_SHIFT": 0, "KM_SHIFT": 0}
@@ -242,7 +242,7 @@ class KmemPS:
             await ClockCycles(self.dut.clk, every)
             waited += every
 
-    async def run_pass(self, z: np.ndarray, fp: fixed.FixedParams, alg: int, timeout_cycles: int | None = None,
+    async def run_pass(self, z: np.ndarray, fp: ip.FixedParams, alg: int, timeout_cycles: int | None = None,
                        irq: bool = True, load_points: bool = True) -> PassResult:
         """Load points (unless already there) and parameters, program, start, wait; return status,
         CYCLES, DROPPED and the statistics block."""
@@ -252,7 +252,7 @@ class KmemPS:
         if load_points:
             self.load_points(z)
         self.load_params(fp)
-        await self.program(n, k, fixed.pass_registers(self.pr, fp, "km" if alg else "em"))
+        await self.program(n, k, ip.pass_registers(self.pr, fp, "km" if alg else "em"))
         resp = await self.start(alg, irq=irq)
         if resp != AxiResp.OKAY:
             raise AssertionError(f"START answered {resp.name}")
@@ -264,10 +264,10 @@ class KmemPS:
         return PassResult(status, cycles, dropped, self.read_stats(k) if ok else None)
 
 
-def model_stats(pr, z, fp, alg) -> fixed.Stats:
-    return fixed.run_pass(pr, z, fp, "km" if alg else "em")
+def model_stats(pr, z, fp, alg) -> ip.Stats:
+    return ip.run_pass(pr, z, fp, "km" if alg else "em")
 
 
-def assert_stats_equal(got: fixed.Stats, want: fixed.Stats, what: str = "") -> None:
+def assert_stats_equal(got: ip.Stats, want: ip.Stats, what: str = "") -> None:
     bad = want.mismatches(got)
     assert not bad, f"{what}: statistics differ from the model: {bad[:6]}"

@@ -53,6 +53,14 @@ MUTATIONS = [
     ("ROM ignores its enable", "rtl/phi_rom.v", "    if (en) begin", "    if (1'b1) begin", icarus("tb/phi_rom")),
     ("one phi table entry wrong", "rtl/phi_lut.vh",
      "phi_mem[100] = 16'd15239;", "phi_mem[100] = 16'd15238;", icarus("tb/phi_rom")),
+    # far points: the far word, the key of the comparator tree in EM mode, the rescue
+    ("far word ignores w = 0", "rtl/calprob_pe.v",
+     "far_q4 <= live_reg ? idx_sum : L_DEAD;", "far_q4 <= idx_sum;", icarus("tb/calprob")),
+    ("far points dropped, not rescued", "rtl/allocate_resp.v",
+     "(rq_zero ? r_far : r_em)", "(rq_zero ? {BW_R{1'b0}} : r_em)", icarus("tb/allocate_resp")),
+    ("rescue into a dead component", "rtl/allocate_resp.v",
+     "wire [BW_R-1:0] r_far = rq_live ? r_one_hot : {BW_R{1'b0}};", "wire [BW_R-1:0] r_far = r_one_hot;",
+     icarus("tb/allocate_resp")),
     # the run-time pass settings of the numerics (A_SHIFT, KM_SHIFT)
     ("A shift not clamped to SH_A_MAX", "rtl/calprob.v",
      "wire [5:0] a_sh = a_shift > 6'(SH_A_MAX) ? 6'(SH_A_MAX) : a_shift;", "wire [5:0] a_sh = a_shift;",

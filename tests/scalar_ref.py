@@ -26,6 +26,18 @@ def phi_entry(p, i: int) -> int:
     return min(v, (1 << p.bw_phi) - 1)
 
 
+def far_one(p, z, mu, rstd, w) -> int:
+    """The far word of one component: the sum over axes of the (clamped) table index; w = 0: all ones."""
+    if w == 0:
+        return (1 << p.bw_l) - 1
+    total = 0
+    for d in range(3):
+        diff = z[d] - (mu[d] << p.sh_mu)
+        u = min(rnd(abs(diff) * rstd[d], p.sh_u), (1 << (p.bw_u - 1)) - 1)
+        total += min(u >> (p.f_u - p.lut_index_frac), p.lut_size - 1)
+    return total
+
+
 def g_one(p, z, mu, rstd, w, g_frac, a_shift) -> int:
     a_sh = min(a_shift, p.sh_A_max)  # the IP clamps A_SHIFT
     a_full = w * rstd[0] * rstd[1] * rstd[2]
@@ -41,10 +53,14 @@ def g_one(p, z, mu, rstd, w, g_frac, a_shift) -> int:
     return min(rnd(A * Phi, p.f_A - a_sh + p.f_Phi - g_frac), (1 << p.bw_g) - 1)
 
 
-def resp_em(p, gs):
+def resp_em(p, gs, fars):
     s = sum(gs)
-    if s == 0:
-        return [0] * len(gs), True
+    if s == 0:  # a far point: wholly to the nearest live component in units of sigma, if there is one
+        best = min(range(len(fars)), key=lambda j: (fars[j], j))
+        r = [0] * len(gs)
+        if fars[best] < (1 << p.bw_l) - 1:
+            r[best] = (1 << p.bw_r) - 1
+        return r, True
     e = s.bit_length() - 1
     st = s >> (e - 15) if e >= 15 else s << (15 - e)
     q = ((1 << 31) - 1) // st
@@ -77,7 +93,8 @@ def run_pass(p, zs, mus, rstds, ws, alg, g_frac=None, a_shift=None, km_shift=(0,
     for z in zs:
         if alg == "em":
             gs = [g_one(p, z, mus[j], rstds[j], ws[j], g_frac, a_shift) for j in range(k)]
-            r, drop = resp_em(p, gs)
+            fars = [far_one(p, z, mus[j], rstds[j], ws[j]) for j in range(k)]
+            r, drop = resp_em(p, gs, fars)
             dropped += drop
         else:
             r = resp_km(p, z, mus, km_shift)

@@ -9,7 +9,7 @@ import scalar_ref
 from scipy.spatial.distance import cdist
 
 from pymodel.apps import scenes
-from pymodel.core import fixed, float_ref, spec
+from pymodel.core import fixed, float_ref, ip, spec
 from pymodel.core.quant import Grid
 from pymodel.core.update import Params
 
@@ -33,7 +33,7 @@ def random_params(pr, rng, k, extremes=True):
     # A_SHIFT beyond sh_A_max too (the IP clamps it); KM_SHIFT anywhere in its range
     a_sh = int(rng.integers(0, pr.sh_A_max + 3))
     km = tuple(int(v) for v in rng.integers(0, pr.axis_shift_max + 1, 3))
-    fp = fixed.FixedParams(mu=mu, rstd=rstd, w=w, a_shift=a_sh, km_shift=km)
+    fp = ip.FixedParams(mu=mu, rstd=rstd, w=w, a_shift=a_sh, km_shift=km)
     fp.g_frac = fixed.choose_g_frac(pr, fp) if w.any() else fixed.g_frac_range(pr, fp)[1]
     return fp
 
@@ -52,10 +52,10 @@ def random_points(pr, rng, n, fp):
 def test_rshift_round_matches_python(rng):
     x = rng.integers(0, 1 << 40, 500)
     for sh in (0, 1, 5, 17):
-        assert fixed.rshift_round(x, sh).tolist() == [scalar_ref.rnd(int(v), sh) for v in x]
+        assert ip.rshift_round(x, sh).tolist() == [scalar_ref.rnd(int(v), sh) for v in x]
     shs = rng.integers(0, 30, 500)
-    assert fixed.rshift_round(x, shs).tolist() == [scalar_ref.rnd(int(v), int(s)) for v, s in zip(x, shs, strict=True)]
-    assert fixed.rshift_round(np.array([3]), -2).tolist() == [12]
+    assert ip.rshift_round(x, shs).tolist() == [scalar_ref.rnd(int(v), int(s)) for v, s in zip(x, shs, strict=True)]
+    assert ip.rshift_round(np.array([3]), -2).tolist() == [12]
 
 
 @pytest.mark.parametrize("alg", ["em", "km"])
@@ -64,10 +64,10 @@ def test_pass_matches_scalar_reference(name, alg, rng):
     pr = spec.preset(name)
     fp = random_params(pr, rng, 6)
     z = random_points(pr, rng, 120, fp)
-    got = fixed.run_pass(pr, z, fp, alg, chunk=37)
+    got = ip.run_pass(pr, z, fp, alg, chunk=37)
     eta, rho, tau, dropped = scalar_ref.run_pass(pr, z.tolist(), fp.mu.tolist(), fp.rstd.tolist(),
                                                  fp.w.tolist(), alg, fp.g_frac, fp.a_shift, fp.km_shift)
-    want = fixed.Stats(eta=np.array(eta), rho=np.array(rho), tau=np.array(tau), dropped=dropped,
+    want = ip.Stats(eta=np.array(eta), rho=np.array(rho), tau=np.array(tau), dropped=dropped,
                        points=z.shape[0])
     assert got.equal(want), got.mismatches(want)[:10]
     if alg == "em":
@@ -80,15 +80,15 @@ def test_intermediate_values_stay_in_their_widths(name, rng):
     pr = spec.preset(name)
     fp = random_params(pr, rng, 16)
     z = random_points(pr, rng, 2000, fp)
-    g = fixed.calprob_em(pr, z, fp)
+    g = ip.calprob_em(pr, z, fp)
     assert g.min() >= 0 and g.max() <= pr.g_max
     s = g.sum(axis=1)
     assert s.max() < 1 << pr.bw_s
-    r, dropped = fixed.allocate_em(pr, g)
+    r, dropped = ip.allocate_em(pr, g)
     assert r.min() >= 0 and r.max() <= pr.r_one
     assert np.array_equal(dropped, s == 0)
     assert np.all(r[dropped] == 0)
-    d = fixed.calprob_km(pr, z, fp.mu, (pr.axis_shift_max,) * 3)
+    d = ip.calprob_km(pr, z, fp.mu, (pr.axis_shift_max,) * 3)
     assert d.max() < 1 << pr.bw_dist
 
 
@@ -98,7 +98,7 @@ def test_responsibilities_sum_to_one(name, rng):
     pr = spec.preset(name)
     k = 16
     g = rng.integers(0, pr.g_max + 1, size=(3000, k)) >> rng.integers(0, pr.bw_g, size=(3000, k))
-    r, dropped = fixed.allocate_em(pr, g)
+    r, dropped = ip.allocate_em(pr, g)
     tot = r[~dropped].sum(axis=1)
     assert np.all(np.abs(tot - (1 << pr.bw_r)) <= k / 2 + 1)
 
@@ -112,7 +112,7 @@ def test_kmeans_is_exact_nearest_centre_of_quantized_points(room_small):
     mu = z[(np.arange(k) * z.shape[0]) // k].copy()
     mu[5] = mu[4]  # a tie: index 4 must win
     mu[6] = [127, 127, 127]  # far from everything: equal-weight Gaussians would all underflow here
-    r = fixed.allocate_km(pr, fixed.calprob_km(pr, z, mu, grid.km_shift))
+    r = ip.allocate_km(pr, ip.calprob_km(pr, z, mu, grid.km_shift))
     lab = np.argmax(r, axis=1)
     # nearest in metres: the grid's own metre scale per axis, not its units
     lsb = grid.lsb_m
@@ -122,17 +122,51 @@ def test_kmeans_is_exact_nearest_centre_of_quantized_points(room_small):
     assert np.all(r.sum(axis=1) == pr.r_one)
 
 
-def test_far_point_is_dropped_and_counted():
+def test_far_point_is_counted_and_goes_to_its_nearest_component():
+    """A point far from every Gaussian (every g rounds to 0) is counted, and goes wholly to the
+    component nearest in units of sigma, not the nearest in metres (docs/numerics.md section 4)."""
     pr = spec.preset("exp5")
-    fp = fixed.FixedParams(mu=np.array([[0, 0, 0], [10, 0, 0]]), rstd=np.full((2, 3), 64),
+    # component 0: narrow (sigma 2 units) at the origin; component 1: broad in x (sigma 32) at x = 40
+    fp = fixed.FixedParams(mu=np.array([[0, 0, 0], [40, 0, 0]]), rstd=np.array([[64, 64, 64], [4, 64, 64]]),
                            w=np.array([255, 255]))
     fp.g_frac = fixed.choose_g_frac(pr, fp)
-    z = np.array([[1, 0, 0], [9, 1, 0], [127, -128, 127]])
-    st = fixed.run_pass(pr, z, fp, "em")
-    base = fixed.run_pass(pr, z[:2], fp, "em")
+    far = np.array([[-120, 0, 0]])  # 60 sigma from component 0, 5 sigma (in x) from component 1
+    z = np.array([[1, 0, 0], [41, 1, 0]])
+    g = ip.calprob_em(pr, far, fp)
+    assert g.sum() == 0  # far: every g rounds to 0
+    st = ip.run_pass(pr, np.vstack([z, far]), fp, "em")
+    base = ip.run_pass(pr, z, fp, "em")
     assert st.dropped == 1 and base.dropped == 0
-    assert np.array_equal(st.eta, base.eta) and np.array_equal(st.rho, base.rho)
-    assert np.array_equal(st.tau, base.tau)
+    assert st.eta[0] == base.eta[0] and st.eta[1] == base.eta[1] + pr.r_one  # all of it, to component 1
+    assert np.array_equal(st.rho[1] - base.rho[1], pr.r_one * far[0])
+    assert np.array_equal(st.tau[1] - base.tau[1], pr.r_one * far[0] ** 2)
+
+
+def test_far_point_with_no_live_component_contributes_nothing():
+    pr = spec.preset("exp5")
+    fp = fixed.FixedParams(mu=np.zeros((2, 3), np.int64), rstd=np.full((2, 3), 64), w=np.array([0, 0]))
+    st = ip.run_pass(pr, np.array([[3, 3, 3], [100, 0, 0]]), fp, "em")
+    assert st.dropped == 2 and np.all(st.eta == 0) and np.all(st.rho == 0)
+
+
+@pytest.mark.parametrize("name", FIXED)
+def test_far_word_is_the_l1_distance_in_sigma(name, rng):
+    """L = sum of the three clamped table indices: sum_j min(|u_j|, 8) in units of sigma/64, to within one
+    index per axis (the index truncates |u|); dead components (w = 0) read 2^bw_l - 1."""
+    pr = spec.preset(name)
+    fp = random_params(pr, rng, 6)
+    z = random_points(pr, rng, 300, fp)
+    far = ip.calprob_far(pr, z, fp)
+    live = fp.w > 0
+    assert np.all(far[:, ~live] == pr.l_dead) and np.all(far[:, live] < pr.l_dead)
+    d = z[:, None, :] - (fp.mu[None] << pr.sh_mu)
+    u = np.abs(d) * fp.rstd[None] * 2.0 ** (-pr.f_rstd)  # |u| in sigma
+    step = 2.0 ** -pr.lut_index_frac
+    exact = np.minimum(u, (pr.lut_size - 1) * step).sum(axis=2) / step
+    err = far[:, live] - exact[:, live]
+    half_u = 0.5 * 2.0 ** (-pr.f_u) / step  # u rounds half up (sh_u > 0): half of u's LSB, in index steps
+    assert np.all(err <= 3 * half_u + 1e-9) and np.all(err > -3 - 3 * half_u - 1e-9)
+
 
 
 def test_chunking_is_exact(room_small):
@@ -140,7 +174,7 @@ def test_chunking_is_exact(room_small):
     res = fixed.fit(room_small, 16, "exp5", 2, 2, keep_stats=True, track_ll=False)
     z = res.grid.quantize_points(room_small)
     for st, hw, alg in zip(res.stats, res.params_hw, res.algs, strict=True):
-        assert fixed.run_pass(pr, z, hw, alg, chunk=1000).equal(st)
+        assert ip.run_pass(pr, z, hw, alg, chunk=1000).equal(st)
 
 
 def test_empty_component_dies_and_stays_dead():
@@ -152,13 +186,13 @@ def test_empty_component_dies_and_stays_dead():
     far = corners[np.argmax(cdist(corners, z).min(axis=1))]  # the corner farthest from every point
     mu = np.vstack([grid.to_grid(b.truth.mu), far]).astype(float)  # one centre per blob + one far away
     hw = fixed.km_fixed_params(pr, mu)
-    st = fixed.run_pass(pr, z, hw, "km")
+    st = ip.run_pass(pr, z, hw, "km")
     p0 = Params(pi=np.full(4, 0.25), mu=mu, var=np.ones((4, 3)))
     p, empty = fixed.stats_to_params(pr, st, p0, 0.0)
     assert empty.tolist() == [False, False, False, True] and p.pi[3] == 0
     hw = fixed.quantize_params(pr, p, empty)
     assert hw.w[3] == 0 and np.all(hw.w[:3] >= 1)
-    st = fixed.run_pass(pr, z, hw, "em")
+    st = ip.run_pass(pr, z, hw, "em")
     assert st.eta[3] == 0 and np.all(st.rho[3] == 0)
 
 
@@ -180,13 +214,13 @@ def test_a_shift_is_the_smallest_that_does_not_saturate(name, rng):
     pr = spec.preset(name)
     fp = random_params(pr, rng, 12)
     a = fixed.choose_a_shift(pr, fp)
-    live = [v for v, w in zip(fixed.amp_products(fp), fp.w, strict=True) if w > 0]
+    live = [v for v, w in zip(ip.amp_products(fp), fp.w, strict=True) if w > 0]
     assert 0 <= a <= pr.sh_A_max
     assert max(live) >> a < 1 << pr.bw_A  # nothing saturates
     if a > 0:
         assert max(live) >> (a - 1) >= 1 << pr.bw_A  # one less would
     fp.a_shift = a
-    amp = fixed.amplitude(pr, fp)
+    amp = ip.amplitude(pr, fp)
     assert amp.max() <= (1 << pr.bw_A) - 1 and amp[fp.w > 0].min() >= 0
 
 
@@ -198,9 +232,9 @@ def test_broad_light_components_keep_their_amplitude():
     p = Params(pi=np.array([0.02, 0.98]), mu=np.zeros((2, 3)), var=sig**2)
     q = fixed.quantize_params(pr, p)
     assert q.a_shift < pr.sh_A_max
-    assert np.all(fixed.amplitude(pr, q) > 0)
-    fixed_shift = fixed.FixedParams(mu=q.mu, rstd=q.rstd, w=q.w, a_shift=pr.sh_A_max)
-    assert fixed.amplitude(pr, fixed_shift)[0] == 0  # what the old rule did
+    assert np.all(ip.amplitude(pr, q) > 0)
+    fixed_shift = ip.FixedParams(mu=q.mu, rstd=q.rstd, w=q.w, a_shift=pr.sh_A_max)
+    assert ip.amplitude(pr, fixed_shift)[0] == 0  # what the old rule did
 
 
 @pytest.mark.parametrize("name", FIXED)

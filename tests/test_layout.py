@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pymodel.core import fixed, layout, spec
+from pymodel.core import ip, layout, spec
 
 
 def test_exp5_point_and_param_bytes():
     pr = spec.preset("exp5")
     b = layout.pack_points(pr, np.array([[1, -2, 127], [-128, 0, 5]]))
     assert b == bytes([1, 0xFE, 127, 0, 0x80, 0, 5, 0])
-    fp = fixed.FixedParams(mu=np.array([[-1, 2, 3]]), rstd=np.array([[4, 5, 255]]), w=np.array([200]))
+    fp = ip.FixedParams(mu=np.array([[-1, 2, 3]]), rstd=np.array([[4, 5, 255]]), w=np.array([200]))
     assert layout.pack_params(pr, fp) == bytes([0xFF, 2, 3, 4, 5, 255, 200, 0])
 
 
@@ -28,7 +28,7 @@ def test_roundtrips(name, rng):
     pr = spec.preset(name)
     z = rng.integers(-(1 << (pr.bw_z - 1)), 1 << (pr.bw_z - 1), size=(50, 3))
     assert np.array_equal(layout.unpack_points(pr, layout.pack_points(pr, z)), z)
-    fp = fixed.FixedParams(mu=rng.integers(-(1 << (pr.bw_mu - 1)), 1 << (pr.bw_mu - 1), size=(7, 3)),
+    fp = ip.FixedParams(mu=rng.integers(-(1 << (pr.bw_mu - 1)), 1 << (pr.bw_mu - 1), size=(7, 3)),
                            rstd=rng.integers(1, pr.rstd_max + 1, size=(7, 3)),
                            w=rng.integers(0, pr.w_max + 1, size=7))
     data = layout.pack_params(pr, fp)
@@ -39,7 +39,7 @@ def test_roundtrips(name, rng):
 
 
 def test_stats_block():
-    st = fixed.Stats(eta=np.array([5, 1 << 40]), rho=np.array([[-1, 2, 3], [4, 5, -(1 << 50)]]),
+    st = ip.Stats(eta=np.array([5, 1 << 40]), rho=np.array([[-1, 2, 3], [4, 5, -(1 << 50)]]),
                      tau=np.array([[1, 2, 3], [4, 5, (1 << 62)]]), dropped=3, points=99)
     data = layout.pack_stats(st)
     assert len(data) == spec.preset("exp5").stats_block_bytes(2)

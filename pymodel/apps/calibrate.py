@@ -13,29 +13,31 @@
    several f_rstd, each with the PS's A_SHIFT rule and with a fixed shift of sh_A_max: :func:`study_rstd`.
 5. The variance floor of UpdateParam (docs/numerics.md section 8): RStd's floor, one cell's
    quantisation noise, none: :func:`study_floor`.
+6. Far points (every g rounded to 0; docs/numerics.md section 4): dropped as in the paper, or sent
+   to the component nearest in sigma by the L1 (the spec's) or L2 distance: :func:`study_far`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..core import fixed, float_ref
+from ..core import fixed, float_ref, ip
 from ..core.quant import Grid, choose_fl
 from ..core.spec import preset, preset_variant
 
 RULES = ("preset", "peak", "sigma1")
 
 
-def g_real(pr, z: np.ndarray, params: fixed.FixedParams) -> np.ndarray:
+def g_real(pr, z: np.ndarray, params: ip.FixedParams) -> np.ndarray:
     """Unrounded g values (real units) for points z: A * Phi / 2^(f_A - a + f_Phi)."""
-    amp = fixed.amplitude(pr, params)
-    lut = fixed._lut_padded(pr.name)
+    amp = ip.amplitude(pr, params)
+    lut = ip._lut_padded(pr.name)
     d = z[:, None, :] - (params.mu[None, :, :] << pr.sh_mu)  # EM mode: KM_SHIFT plays no part
-    a = np.minimum(fixed.rshift_round(np.abs(d) * params.rstd[None], pr.sh_u), pr.u_max)
+    a = np.minimum(ip.rshift_round(np.abs(d) * params.rstd[None], pr.sh_u), pr.u_max)
     phi = lut[a >> pr.sh_lut]
-    p1 = fixed.rshift_round(phi[:, :, 0] * phi[:, :, 1], pr.bw_phi)
-    big = fixed.rshift_round(p1 * phi[:, :, 2], pr.bw_phi)
-    return (amp[None, :] * big).astype(np.float64) * 2.0 ** (-(fixed.a_frac(pr, params) + pr.f_Phi))
+    p1 = ip.rshift_round(phi[:, :, 0] * phi[:, :, 1], pr.bw_phi)
+    big = ip.rshift_round(p1 * phi[:, :, 2], pr.bw_phi)
+    return (amp[None, :] * big).astype(np.float64) * 2.0 ** (-(ip.a_frac(pr, params) + pr.f_Phi))
 
 
 def calibrate_g(points_m: np.ndarray, k: int, preset_name: str, n_sample: int = 4000, seed: int = 0,
@@ -144,7 +146,7 @@ def study_floor(points_m: np.ndarray, k: int, preset_name: str, km_iters: int = 
     return out
 
 
-STUDIES = ("g_frac", "rules", "grid", "floor", "rstd")
+STUDIES = ("g_frac", "rules", "grid", "floor", "rstd", "far")
 
 
 def run(kind: str, points_m: np.ndarray, k: int, presets, label: str, em_iters: int = 25, f_rstd=None):
@@ -168,6 +170,10 @@ def run(kind: str, points_m: np.ndarray, k: int, presets, label: str, em_iters: 
                 yield (f"{head} f_rstd={row['f_rstd']}{' (spec)' if row['f_rstd'] == r['spec_f_rstd'] else ''} "
                        f"sigma_min={row['sigma_min_units']:.3g} units, A shift {row['a_rule']}: final loglik - float "
                        f"{row['dloglik']:+.3f}, dropped {row['dropped']}"), row
+        elif kind == "far":
+            r = study_far(points_m, k, name, em_iters=em_iters)
+            yield (f"{head}: final loglik - float (far points in the last pass) ("
+                   + ", ".join(f"{rule} {r[rule]['dloglik']:+.3f} ({r[rule]['far']})" for rule in FAR_RULES) + ")"), r
         elif kind == "rules":
             r = study_g_rules(points_m, k, name, em_iters=em_iters)
             yield (f"{head}: final loglik - float (" + ", ".join(f"{rule} {r[rule]['dloglik']:+.3f}" for rule in RULES)
@@ -178,3 +184,46 @@ def run(kind: str, points_m: np.ndarray, k: int, presets, label: str, em_iters: 
                    f"median g {r['g_median']:.3g}, max {r['g_max']:.3g}"), r
         else:
             raise ValueError(f"study must be one of {STUDIES}, not {kind!r}")
+
+
+FAR_RULES = ("drop", "l1", "l2")
+
+
+def _far_pass(pr, z, hw, alg: str, rule: str):
+    """One pass with a far-point rule: "l1" the IP's (sum of table indices), "drop" the paper's datapath
+    (r = 0), "l2" the Gaussian exponent's sum of |u|^2 at the bin centres (what a wider ROM would give)."""
+    if alg == "km" or rule == "l1":
+        return ip.run_pass(pr, z, hw, alg)
+    z = np.asarray(z, np.int64)
+    eta, rho, tau = np.zeros(hw.k, np.int64), np.zeros((hw.k, 3), np.int64), np.zeros((hw.k, 3), np.int64)
+    far_n = 0
+    amp = ip.amplitude(pr, hw)
+    for s in range(0, z.shape[0], ip.CHUNK):
+        zc = z[s:s + ip.CHUNK]
+        g = ip.calprob_em(pr, zc, hw, amp)
+        r, dm = ip.allocate_em(pr, g)
+        if rule == "l2" and dm.any():
+            d = zc[dm][:, None, :] - (hw.mu[None] << pr.sh_mu)
+            a = np.minimum(ip.rshift_round(np.abs(d) * hw.rstd[None], pr.sh_u), pr.u_max)
+            c = (np.minimum(a >> pr.sh_lut, pr.lut_size - 1) + 0.5).astype(np.float64)
+            # sum of squared bin centres, scaled below the dead marker (3 * 511.5^2 / 512 < 2^11 - 1)
+            far = np.where(hw.w[None] > 0, (c * c).sum(axis=2) / 512.0, pr.l_dead)
+            r, _ = ip.allocate_em(pr, g, far)
+        far_n += int(dm.sum())
+        e, rh, t = ip.collect(pr, zc, r)
+        eta, rho, tau = eta + e, rho + rh, tau + t
+    return ip.Stats(eta=eta, rho=rho, tau=tau, dropped=far_n, points=int(z.shape[0]))
+
+
+def study_far(points_m: np.ndarray, k: int, preset_name: str, km_iters: int = 10, em_iters: int = 25) -> dict:
+    """Final mean log-likelihood minus float's (and the far points of the last pass) for each far-point
+    rule of FAR_RULES (docs/numerics.md section 4)."""
+    pr = preset(preset_name)
+    ref = float_ref.fit(points_m, k, km_iters, em_iters, track_ll=False)
+    ll_ref = float_ref.loglik(points_m, ref.params)
+    out = {"preset": pr.name, "k": k, "n_points": int(points_m.shape[0]), "float_loglik": ll_ref}
+    for rule in FAR_RULES:
+        res = fixed.fit(points_m, k, pr.name, km_iters, em_iters, track_ll=False,
+                        pass_fn=lambda z, hw, alg, rule=rule: _far_pass(pr, z, hw, alg, rule))
+        out[rule] = {"dloglik": float_ref.loglik(points_m, res.params) - ll_ref, "far": res.dropped[-1]}
+    return out

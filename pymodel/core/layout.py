@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .fixed import FixedParams, Stats
+from .ip import FixedParams, Stats
 from .spec import Preset, raw
 
 _INT = {1: "<i1", 2: "<i2"}

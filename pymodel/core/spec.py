@@ -68,6 +68,7 @@ class Preset:
     lut_size: int = 512
     bw_Phi: int = 16
     f_Phi: int = 19
+    bw_l: int = 11
     bw_A: int = 32
     bw_s: int = 24
     bw_recip: int = 16
@@ -112,6 +113,16 @@ class Preset:
 
     def stats_block_bytes(self, k: int) -> int:
         return (k + 1) * self.stat_record_bytes
+
+    @property
+    def bw_v(self) -> int:
+        """CalProb's output word per component: EM {L, g}, K-means D."""
+        return max(self.bw_g + self.bw_l, self.bw_dist)
+
+    @property
+    def l_dead(self) -> int:
+        """The far word of a component with w = 0: larger than any live component's L."""
+        return (1 << self.bw_l) - 1
 
     @property
     def sigma_min(self) -> float:
@@ -179,6 +190,7 @@ def _derive(name: str, p: dict, f_rstd: int | None = None) -> Preset:
         lut_size=lut_size,
         bw_Phi=com["Phi"]["bw"],
         f_Phi=f_Phi,
+        bw_l=com["far"]["bw"],
         bw_A=bw_A,
         bw_s=com["s"]["bw"],
         bw_recip=com["recip"]["bw"],
@@ -226,6 +238,9 @@ def _check(p: Preset) -> None:
         raise ValueError(f"{p.name}: axis_shift_max must be 0..3 (KM_SHIFT fields are 2 bits)")
     if max(p.acc_eta, p.acc_rho, p.acc_tau) > p.bw_stat - 1:
         raise ValueError(f"{p.name}: an accumulator does not fit a signed {p.bw_stat}-bit word")
+    # the far word: three clamped indices sum below the dead marker, and AllocateResp's tree key holds it
+    if 3 * (p.lut_size - 1) >= (1 << p.bw_l) - 1 or p.bw_l > p.bw_dist:
+        raise ValueError(f"{p.name}: the far word L does not fit {p.bw_l} bits or AllocateResp's key")
     # products the model forms in int64 (and the RTL in DSPs)
     if p.bw_A + p.bw_Phi > 63 or p.bw_d + p.bw_rstd > 63:
         raise ValueError(f"{p.name}: an intermediate product exceeds 63 bits")
@@ -312,7 +327,8 @@ def verilog_header(name: str | None = None) -> str:
         raise ValueError("the float preset has no RTL")
     keys = [
         "bw_z", "bw_pi", "bw_mu", "bw_rstd", "bw_g", "bw_r", "bw_u", "f_u", "bw_phi", "bw_Phi",
-        "bw_A", "bw_s", "bw_recip", "sh_mu", "f_rstd", "sh_u", "sh_lut", "sh_A_max", "sh_g", "sh_g_max", "r_one",
+        "bw_A", "bw_s", "bw_recip", "bw_l", "sh_mu", "f_rstd", "sh_u", "sh_lut", "sh_A_max", "sh_g",
+        "sh_g_max", "r_one",
         "bw_d", "bw_dist", "acc_eta", "acc_rho", "acc_tau", "sh_tau", "lut_size", "log2_n_max", "k_max",
         "axis_shift_max",
     ]
@@ -362,17 +378,18 @@ def phi_lut_verilog(name: str | None = None) -> str:
 # Verilog parameter -> Preset field; one table for every module, the testbenches and make synth
 _RTL_PARAM = {
     "BW_Z": "bw_z", "BW_MU": "bw_mu", "BW_RSTD": "bw_rstd", "BW_PI": "bw_pi", "BW_G": "bw_g",
-    "BW_DIST": "bw_dist", "BW_R": "bw_r", "BW_S": "bw_s", "SH_MU": "sh_mu", "SH_U": "sh_u",
+    "BW_DIST": "bw_dist", "BW_L": "bw_l", "BW_R": "bw_r", "BW_S": "bw_s", "SH_MU": "sh_mu", "SH_U": "sh_u",
     "SH_LUT": "sh_lut", "SH_A_MAX": "sh_A_max", "SH_TAU": "sh_tau", "ACC_ETA": "acc_eta", "ACC_RHO": "acc_rho",
     "ACC_TAU": "acc_tau",
 }
 RTL_MODULE_PARAMS = {
-    "calprob": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "SH_MU", "SH_U", "SH_LUT", "SH_A_MAX"],
-    "allocate_resp": ["BW_G", "BW_DIST", "BW_R", "BW_S"],
+    "calprob": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "BW_L", "SH_MU", "SH_U", "SH_LUT",
+                "SH_A_MAX"],
+    "allocate_resp": ["BW_G", "BW_DIST", "BW_L", "BW_R", "BW_S"],
     "collect_stat": ["BW_Z", "BW_R", "SH_TAU", "ACC_ETA", "ACC_RHO", "ACC_TAU", "CNT_WIDTH"],
-    "kmem_core": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "BW_R", "BW_S", "SH_MU", "SH_U",
+    "kmem_core": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "BW_L", "BW_R", "BW_S", "SH_MU", "SH_U",
                   "SH_LUT", "SH_A_MAX", "SH_TAU", "ACC_ETA", "ACC_RHO", "ACC_TAU", "CNT_WIDTH"],
-    "kmem_top": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "BW_R", "BW_S", "SH_MU", "SH_U",
+    "kmem_top": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "BW_L", "BW_R", "BW_S", "SH_MU", "SH_U",
                  "SH_LUT", "SH_A_MAX", "SH_TAU", "ACC_ETA", "ACC_RHO", "ACC_TAU", "LOG2_N_MAX"],
     "point_unpack": ["BW_Z", "EB", "N_WIDTH"],
     "param_load": ["BW_MU", "BW_RSTD", "BW_PI", "EB"],

@@ -28,7 +28,7 @@ def _memory(k: int) -> dict:
     import tracemalloc
 
     from ..apps import scenes
-    from ..core import fixed, float_ref
+    from ..core import fixed, float_ref, ip
     from ..core.quant import Grid
 
     pts = scenes.depth_camera_room()  # unfiltered: ~300K points
@@ -40,7 +40,7 @@ def _memory(k: int) -> dict:
     hw = fixed.quantize_params(pr, float_ref.kmeans_params(float_ref.initial_means(z.astype(float), k)))
     out = {"n_points": n, "k": k, "n_x_k_float64_mib": n * k * 8 / 2**20}
     for name, fn in (("float_ref_em_pass", lambda: float_ref.em_stats(pts, p)),
-                     ("fixed_exp5_em_pass", lambda: fixed.run_pass(pr, z, hw, "em"))):
+                     ("fixed_exp5_em_pass", lambda: ip.run_pass(pr, z, hw, "em"))):
         tracemalloc.start()
         fn()
         _, peak = tracemalloc.get_traced_memory()

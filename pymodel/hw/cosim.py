@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core import fixed, spec
+from ..core import fixed, ip, spec
 from ..core.quant import Grid
 from ..paths import TB
 from .jobdir import ENV as JOB_ENV
@@ -104,7 +104,7 @@ def _follow(path: Path, progress, stop: threading.Event) -> None:
 class PassChecker(threading.Thread):
     """The bit-exact check of a co-simulated frame, in the host process: follows the pass records
     tb/kmem_top/frame.py writes to the job folder (pymodel.hw.jobdir) and compares each with
-    pymodel.core.fixed.run_pass integer for integer while the simulator runs on. The first mismatch is
+    pymodel.core.ip.run_pass integer for integer while the simulator runs on. The first mismatch is
     kept (with pass, component and field) and sent back as the job's abort, which stops the frame at
     its next pass."""
 
@@ -123,7 +123,7 @@ class PassChecker(threading.Thread):
         if self.z is None:
             self.z = self.job.read_points()
         t0 = time.perf_counter()
-        want = fixed.run_pass(self.pr, self.z, hw, alg)
+        want = ip.run_pass(self.pr, self.z, hw, alg)
         self.t_check += time.perf_counter() - t0
         self.checked += 1
         bad = want.mismatches(got)

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core import fixed
+from ..core import ip
 from ..core.update import Params
 
 JOB, POINTS, Z, PASSES, ABORT, PROGRESS, ERROR, RESULT, MAP = (
@@ -61,7 +61,7 @@ class JobDir:
     def pass_path(self, i: int) -> Path:
         return self.root / PASSES / f"{i:04d}.npz"
 
-    def write_pass(self, i: int, alg: str, hw: fixed.FixedParams, st: fixed.Stats) -> None:
+    def write_pass(self, i: int, alg: str, hw: ip.FixedParams, st: ip.Stats) -> None:
         """One pass's record; renamed into place, so the host sees whole files only."""
         final = self.pass_path(i)
         final.parent.mkdir(exist_ok=True)
@@ -72,12 +72,12 @@ class JobDir:
                      eta=st.eta, rho=st.rho, tau=st.tau, dropped=st.dropped, points=st.points)
         tmp.rename(final)
 
-    def read_pass(self, i: int) -> tuple[str, fixed.FixedParams, fixed.Stats]:
+    def read_pass(self, i: int) -> tuple[str, ip.FixedParams, ip.Stats]:
         r = np.load(self.pass_path(i))
         g_frac, a_sh = int(r["g_frac"]), int(r["a_shift"])
-        hw = fixed.FixedParams(mu=r["mu"], rstd=r["rstd"], w=r["w"], g_frac=None if g_frac < 0 else g_frac,
+        hw = ip.FixedParams(mu=r["mu"], rstd=r["rstd"], w=r["w"], g_frac=None if g_frac < 0 else g_frac,
                                a_shift=None if a_sh < 0 else a_sh, km_shift=tuple(int(v) for v in r["km_shift"]))
-        st = fixed.Stats(eta=r["eta"], rho=r["rho"], tau=r["tau"], dropped=int(r["dropped"]), points=int(r["points"]))
+        st = ip.Stats(eta=r["eta"], rho=r["rho"], tau=r["tau"], dropped=int(r["dropped"]), points=int(r["points"]))
         return str(r["alg"]), hw, st
 
     def log_progress(self, i: int, alg: str, cycles: int) -> None:

@@ -1,4 +1,4 @@
-"""allocate_resp: r and the dropped flag equal pymodel.core.fixed.allocate_em / allocate_km integer
+"""allocate_resp: r and the dropped flag equal pymodel.core.ip.allocate_em / allocate_km integer
 for integer, in both modes, under idle x backpressure; s = 0 points, ties, inactive
 components, K = 1; throughput and the stated latency."""
 
@@ -15,7 +15,7 @@ from cocotbext.axi import AxiStreamFrame
 from common import STALLS, edges_until, first_transfer, pack_rows, run_module, unpack_rows
 from common import TB as BaseTB
 
-from pymodel.core import fixed, spec
+from pymodel.core import ip, spec
 
 HERE = Path(__file__).resolve().parent
 
@@ -25,7 +25,7 @@ class TB(BaseTB):
         super().__init__(dut, byte_lanes=1)
         self.k_max = int(dut.K_MAX.value)
         self.pr = spec.preset(os.environ["GAME_PRESET"])
-        self.bw_v = max(self.pr.bw_g, self.pr.bw_dist)
+        self.bw_v = self.pr.bw_v
 
     async def reset(self, alg=0, k_active=None):
         await super().reset(alg=alg, k_active=k_active or self.k_max)
@@ -37,7 +37,7 @@ class TB(BaseTB):
         return unpack_rows(words, self.pr.bw_r, self.k_max)
 
     async def run(self, v, alg, k_active):
-        """Send values v (N, K_MAX), compare r and dropped with the model."""
+        """Send values v (N, K_MAX): EM words {L, g}, K-means D; compare r and tuser with the model."""
         pr = self.pr
         self.dut.alg.value = alg
         self.dut.k_active.value = k_active
@@ -45,10 +45,11 @@ class TB(BaseTB):
         rx = await self.sink.recv()
         got = self.unpack(rx.tdata)
         want = np.zeros_like(got)
+        v = np.asarray(v, np.int64)[:, :k_active]
         if alg == 0:
-            r, dropped = fixed.allocate_em(pr, np.asarray(v, np.int64)[:, :k_active])
+            r, dropped = ip.allocate_em(pr, v & pr.g_max, far=v >> pr.bw_g)
         else:
-            r, dropped = fixed.allocate_km(pr, np.asarray(v, np.int64)[:, :k_active]), np.zeros(len(v), bool)
+            r, dropped = ip.allocate_km(pr, v), np.zeros(len(v), bool)
         want[:, :k_active] = r
         bad = np.argwhere(got != want)
         assert bad.size == 0, f"{len(bad)} mismatches, first (point, k, got, want): " + str(
@@ -58,10 +59,18 @@ class TB(BaseTB):
 
 
 def em_values(pr, rng, n, k):
+    """EM words {L, g}: g with saturated and all-zero (far) rows; far words with ties, dead
+    components (L = 2^bw_l - 1) and rows where every component is dead."""
     g = rng.integers(0, pr.g_max + 1, size=(n, k)) >> rng.integers(0, pr.bw_g, size=(n, k))
-    g[rng.random(n) < 0.1] = 0  # s = 0 points
+    g[rng.random(n) < 0.3] = 0  # s = 0 points: they go by L
     g[0] = pr.g_max  # saturated
-    return g
+    far = rng.integers(0, 3 * 511 + 1, size=(n, k))  # L = i0 + i1 + i2, each index <= 511
+    ties = rng.random(n) < 0.2
+    far[ties] = far[ties, :1]  # every component equally far: index 0 must win
+    far[rng.random((n, k)) < 0.2] = pr.l_dead  # w = 0
+    far[1] = pr.l_dead  # a far point with no live component: r = 0
+    g[1] = 0
+    return (far << pr.bw_g) | g
 
 
 def km_values(pr, rng, n, k):

@@ -1,4 +1,4 @@
-"""calprob: g (EM) and D (K-means) per component equal pymodel.core.fixed.calprob_em / calprob_km
+"""calprob: g (EM) and D (K-means) per component equal pymodel.core.ip.calprob_em / calprob_km
 integer for integer; idle x backpressure; parameter extremes (RStd 1 and max, w 0 and max,
 means at the range limits), points at the range limits, throughput and latency."""
 
@@ -26,7 +26,7 @@ from common import (
 )
 from common import TB as BaseTB
 
-from pymodel.core import fixed, spec
+from pymodel.core import ip, spec
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
@@ -38,12 +38,12 @@ class TB(BaseTB):
         super().__init__(dut, byte_lanes=1)
         self.k_max = int(dut.K_MAX.value)
         self.pr = spec.preset(os.environ["GAME_PRESET"])
-        self.bw_v = max(self.pr.bw_g, self.pr.bw_dist)
+        self.bw_v = self.pr.bw_v
 
     async def reset(self):
         await super().reset(alg=0, g_shift=self.pr.sh_g, a_shift=0, km_shift=0, param_wr_en=0)
 
-    async def load(self, fp: fixed.FixedParams):
+    async def load(self, fp: ip.FixedParams):
         """The pass settings (both modes' fields: this TB runs EM and K-means on one load), then the parameters."""
         pr, d = self.pr, self.dut
         drive_pass_settings(d, pr, fp, "em")
@@ -57,7 +57,10 @@ class TB(BaseTB):
         self.source.send_nowait(AxiStreamFrame(tdata=words))
         rx = await self.sink.recv()
         got = unpack_rows(rx.tdata, self.bw_v, self.k_max)
-        want = fixed.calprob_em(pr, z, fp) if alg == 0 else fixed.calprob_km(pr, z, fp.mu, fp.km_shift)
+        if alg == 0:  # the EM word {L, g}
+            want = (ip.calprob_far(pr, z, fp) << pr.bw_g) | ip.calprob_em(pr, z, fp)
+        else:
+            want = ip.calprob_km(pr, z, fp.mu, fp.km_shift)
         bad = np.argwhere(got != want)
         assert bad.size == 0, f"{len(bad)} mismatches (alg {alg}), first (point, k, got, want): " + str(
             [(int(i), int(j), int(got[i, j]), int(want[i, j])) for i, j in bad[:5]])

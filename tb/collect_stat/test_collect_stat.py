@@ -1,4 +1,4 @@
-"""collect_stat: the statistics block equals pymodel.core.fixed.collect (+ trailer) integer for
+"""collect_stat: the statistics block equals pymodel.core.ip.collect (+ trailer) integer for
 integer, EM-like and K-means-like passes back to back, idle x backpressure on all three
 streams, inactive components, N = 1, range limits, throughput and readout latency."""
 
@@ -16,7 +16,7 @@ from cocotbext.axi import AxiStreamFrame
 from common import STALLS, edges_until, first_transfer, pack_rows, run_module
 from common import TB as BaseTB
 
-from pymodel.core import fixed, layout, spec
+from pymodel.core import ip, layout, spec
 
 HERE = Path(__file__).resolve().parent
 MASK64 = (1 << 64) - 1
@@ -47,8 +47,8 @@ class TB(BaseTB):
         self.r_src.send_nowait(AxiStreamFrame(tdata=r_words, tuser=[int(d) for d in dropped]))
         self.z_src.send_nowait(AxiStreamFrame(tdata=z_words))
         rx = await self.sink.recv()
-        eta, rho, tau = fixed.collect(pr, np.asarray(z, np.int64), np.asarray(r, np.int64)[:, :k_active])
-        st = fixed.Stats(eta=eta, rho=rho, tau=tau, dropped=int(np.sum(dropped)), points=len(z))
+        eta, rho, tau = ip.collect(pr, np.asarray(z, np.int64), np.asarray(r, np.int64)[:, :k_active])
+        st = ip.Stats(eta=eta, rho=rho, tau=tau, dropped=int(np.sum(dropped)), points=len(z))
         want = [int(v) & MASK64 for v in np.frombuffer(layout.pack_stats(st), dtype="<i8")]
         got = list(rx.tdata)
         assert len(got) == len(want), f"{len(got)} words, want {len(want)}"

@@ -1,4 +1,4 @@
-"""kmem_core: whole passes, K-means then EM, against pymodel.core.fixed.run_pass integer for integer
+"""kmem_core: whole passes, K-means then EM, against pymodel.core.ip.run_pass integer for integer
 (the statistics block of numerics section 9); idle x backpressure; a real scene; the
 throughput bound N - 1 + LATENCY + 2 + (K + 1) * 8 cycles."""
 
@@ -27,7 +27,7 @@ from common import (
 from common import TB as BaseTB
 
 from pymodel.apps import scenes
-from pymodel.core import fixed, layout, spec
+from pymodel.core import fixed, ip, layout, spec
 from pymodel.core.quant import Grid
 
 HERE = Path(__file__).resolve().parent
@@ -59,7 +59,7 @@ class TB(BaseTB):
         self.source.send_nowait(AxiStreamFrame(tdata=words))
         rx = await self.sink.recv()
         act = dataclasses.replace(fp, mu=fp.mu[:k_active], rstd=fp.rstd[:k_active], w=fp.w[:k_active])
-        st = fixed.run_pass(pr, z, act, "km" if alg else "em")
+        st = ip.run_pass(pr, z, act, "km" if alg else "em")
         want = [int(v) & MASK64 for v in np.frombuffer(layout.pack_stats(st), dtype="<i8")]
         got = list(rx.tdata)
         assert len(got) == len(want)

@@ -8,7 +8,7 @@ START, the interrupt, CYCLES and the statistics block. Driven by pymodel.hw.cosi
 The bit-exact check runs in the host process (pymodel.hw.cosim), not here, so that the model's
 numpy work does not share this process (and its GIL) with the simulator: with the check on,
 every pass's inputs and statistics go to a pass record in the job folder (the quantised points
-once), and the host compares them with pymodel.core.fixed.run_pass while the simulator runs on. If the
+once), and the host compares them with pymodel.core.ip.run_pass while the simulator runs on. If the
 host finds a mismatch it aborts the job, and the next pass stops the frame.
 The DUT is kmem_sys (tb/hdl): kmem_top on a Verilog DDR model, so no AXI beat runs Python.
 """
@@ -24,7 +24,7 @@ from cocotb.task import bridge, resume
 from cocotb.triggers import Timer
 from kmem_ps import ERR_MASK, KmemPS
 
-from pymodel.core import fixed, spec
+from pymodel.core import fixed, ip, spec
 from pymodel.hw.jobdir import ENV as JOB_ENV
 from pymodel.hw.jobdir import JobDir
 
@@ -39,7 +39,7 @@ class HardwarePasses:
         self.cycles: list[int] = []
         self.t_hw = 0.0  # wall time of the hardware passes (simulator + AXI models + register traffic)
 
-    async def run(self, z: np.ndarray, hw: fixed.FixedParams, alg: str) -> fixed.Stats:
+    async def run(self, z: np.ndarray, hw: ip.FixedParams, alg: str) -> ip.Stats:
         ps, i = self.ps, len(self.cycles)
         why = self.job.abort_reason()
         if why:

@@ -1,6 +1,6 @@
 """kmem_top: the whole IP driven as the PS drives it (tb/kmem_ps.py), DDR = cocotbext-axi AxiSlave
 over a guarded byte array, registers over AxiLiteMaster, the statistics block compared with
-pymodel.core.fixed.run_pass integer for integer after every pass.
+pymodel.core.ip.run_pass integer for integer after every pass.
 
 Covered: K-means and EM passes with memory idle x backpressure crossed on all five AXI channels
 and pauses on the AXI-Lite channels; the interrupt and the polling fallback; bad configurations
@@ -21,7 +21,7 @@ from cocotbext.axi import AxiResp
 from common import pause, random_params, random_points, run_module
 from kmem_ps import ERR_MASK, KmemPS, assert_stats_equal, model_stats
 
-from pymodel.core import fixed, regmap, spec
+from pymodel.core import ip, regmap, spec
 
 HERE = Path(__file__).resolve().parent
 
@@ -181,7 +181,7 @@ async def run_test_refused_while_busy(dut):
     await tb.reset()
     tb.load_points(z)
     tb.load_params(fp)
-    await tb.program(z.shape[0], k_max, fixed.pass_registers(tb.pr, fp, "km"))
+    await tb.program(z.shape[0], k_max, ip.pass_registers(tb.pr, fp, "km"))
     assert await tb.start(1) == AxiResp.OKAY
     await ClockCycles(dut.clk, 20)
     assert await tb.read_reg("STATUS") & regmap.bit("STATUS", "BUSY")
@@ -240,7 +240,7 @@ async def run_test_throughput(dut):
     for alg in (1, 0):
         tb.load_points(z)
         tb.load_params(fp)
-        await tb.program(n, k_max, fixed.pass_registers(tb.pr, fp, "km" if alg else "em"))
+        await tb.program(n, k_max, ip.pass_registers(tb.pr, fp, "km" if alg else "em"))
         t0 = cocotb.utils.get_sim_time("ns")
         await tb.start(alg)
         await RisingEdge(dut.irq)

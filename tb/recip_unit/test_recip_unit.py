@@ -1,4 +1,4 @@
-"""recip_unit: e, q and the zero flag equal pymodel.core.fixed.reciprocal for every s, under
+"""recip_unit: e, q and the zero flag equal pymodel.core.ip.reciprocal for every s, under
 idle x backpressure; edge values; throughput and the stated latency; tuser passes through."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from cocotbext.axi import AxiStreamFrame
 from common import STALLS, edges_until, first_transfer, run_module
 from common import TB as BaseTB
 
-from pymodel.core.fixed import reciprocal
+from pymodel.core.ip import reciprocal
 
 HERE = Path(__file__).resolve().parent
 LATENCY = 16  # rtl/recip_unit.v header
