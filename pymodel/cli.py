@@ -23,6 +23,16 @@ def _positive_int(s: str) -> int:
     return v
 
 
+def _positive_float(s: str) -> float:
+    try:
+        v = float(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {s!r}") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a positive finite number: {s}")
+    return v
+
+
 def _shared_data(what: str, rel: str, needs: str) -> Path:
     root = paths.shared_data_dir()
     if root is None or not (root / rel / needs).exists():
@@ -136,7 +146,7 @@ def cmd_odometry(args) -> int:
 
     tum = _shared_data("game odometry", scenes.TUM_FR3, "groundtruth.txt")
     outputs.write_study(args.out_dir, odometry.study(tum, args.n, args.k, args.frames, args.km_iters, args.em_iters,
-                                                     args.seed, args.quick))
+                                                     args.seed, args.quick, args.max_depth))
     return 0
 
 
@@ -263,6 +273,8 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--n", type=_positive_int, default=30_000, help="points per frame after voxel filtering")
     o.add_argument("--k", type=int, default=128)
     o.add_argument("--frames", type=_positive_int, default=None, help="use only the first FRAMES frames")
+    o.add_argument("--max-depth", type=_positive_float, default=None, metavar="M",
+                   help="drop pixels farther than M metres in every frame (off unless given)")
     o.set_defaults(func=cmd_odometry)
 
     v = sub.add_parser("navigate", parents=[sched, seed, quick],

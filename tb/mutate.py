@@ -66,7 +66,7 @@ MUTATIONS = [
      "wire [5:0] a_sh = a_shift > 6'(SH_A_MAX) ? 6'(SH_A_MAX) : a_shift;", "wire [5:0] a_sh = a_shift;",
      icarus("tb/calprob")),
     ("K-means y scaled by x's KM_SHIFT", "rtl/calprob_pe.v",
-     "BW_DIST'(m2[1]) << {km_shift[3:2], 1'b0};", "BW_DIST'(m2[1]) << {km_shift[1:0], 1'b0};",
+     "BW_DIST'(prod_q2[1]) << {km_shift[3:2], 1'b0};", "BW_DIST'(prod_q2[1]) << {km_shift[1:0], 1'b0};",
      icarus("tb/calprob")),
     ("A_SHIFT register never written", "rtl/kmem_regs.v",
      "REG_A_SHIFT: a_shift_reg <= 6'(merge({26'd0, a_shift_reg}, s_axil_wdata, wmask));", "",

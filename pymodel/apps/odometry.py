@@ -86,11 +86,12 @@ class Run:
 
 
 def run(root: Path, n_points: int = 30_000, k: int = 128, max_frames: int | None = None, configs=None,
-        km_iters: int = 10, em_iters: int = 25, seed: int = 0, progress: bool = True):
+        km_iters: int = 10, em_iters: int = 25, seed: int = 0, progress: bool = True,
+        max_depth: float | None = None):
     from tqdm import tqdm
 
     frames = odometry_frames(root, max_frames)
-    clouds = [frame_cloud(root, f[1], n_points) for f in frames]
+    clouds = [frame_cloud(root, f[1], n_points, max_depth) for f in frames]
     gt = [f[2] for f in frames]
     runs = {}
     configs = configs or list(CONFIGS)
@@ -168,13 +169,15 @@ def plot(path, runs: dict, gt_xyz, title: str) -> None:
 
 
 def study(root: Path, n_points: int = 30_000, k: int = 128, max_frames: int | None = None, km_iters: int = 10,
-          em_iters: int = 25, seed: int = 0, quick: bool = False) -> Study:
-    """`game odometry` on the TUM sequence in ``root``."""
+          em_iters: int = 25, seed: int = 0, quick: bool = False, max_depth: float | None = None) -> Study:
+    """`game odometry` on the TUM sequence in ``root``; ``max_depth`` (m) cuts every frame (off unless given)."""
     if quick:
         n_points, k, max_frames, km_iters, em_iters = 3000, 16, 3, 3, 5
-    runs, gt, ts = run(root, n_points, k, max_frames, km_iters=km_iters, em_iters=em_iters, seed=seed)
-    title = f"TUM fr3/long_office_household: {len(gt)} frames, N~{n_points} per frame, K={k}"
+    runs, gt, ts = run(root, n_points, k, max_frames, km_iters=km_iters, em_iters=em_iters, seed=seed,
+                       max_depth=max_depth)
+    cut = "" if max_depth is None else f", depth <= {max_depth:g} m"
+    title = f"TUM fr3/long_office_household: {len(gt)} frames, N~{n_points} per frame, K={k}{cut}"
     rec = {"protocol": {"n_points": n_points, "k": k, "frames": len(gt), "km_iters": km_iters, "em_iters": em_iters,
-                        "seed": seed, "timestamps": ts},
+                        "seed": seed, "max_depth_m": max_depth, "timestamps": ts},
            "groundtruth_xyz": gt, "runs": {lab: r.__dict__ for lab, r in runs.items()}}
     return Study("odometry", markdown(runs, title), rec, lambda path: plot(path, runs, gt, title))
