@@ -9,18 +9,25 @@ import sys
 from pathlib import Path
 
 from . import outputs, paths
-from .apps.io import InputError
 from .core import regmap, spec
+from .core.errors import InputError
 
 
-def _positive_int(s: str) -> int:
-    try:
-        v = int(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {s!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0: {v}")
-    return v
+def _int_at_least(lo: int):
+    def parse(s: str) -> int:
+        try:
+            v = int(s)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {s!r}") from None
+        if v < lo:
+            raise argparse.ArgumentTypeError(f"must be >= {lo}: {v}")
+        return v
+
+    return parse
+
+
+_count = _int_at_least(0)  # iteration counts: 0 skips a phase
+_positive_int = _int_at_least(1)  # point counts, K, trials, jobs, repeats
 
 
 def _positive_float(s: str) -> float:
@@ -31,6 +38,22 @@ def _positive_float(s: str) -> float:
     if not (v > 0 and v < float("inf")):
         raise argparse.ArgumentTypeError(f"must be a positive finite number: {s}")
     return v
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (the README's promise for every bad input): no usage block;
+    ``game CMD -h`` shows it."""
+
+    def error(self, message: str):
+        outputs.error(f"{self.prog.removeprefix('game').strip() or 'game'}: {message} (see {self.prog} -h)")
+        raise SystemExit(2)
+
+
+def _int_list(s: str) -> list[int]:
+    try:
+        return [int(x) for x in s.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {s!r}") from None
 
 
 def _shared_data(what: str, rel: str, needs: str) -> Path:
@@ -46,8 +69,9 @@ def cmd_fit(args) -> int:
 
     from . import mapping
 
+    outputs.preflight(args.out, args.report, args.plot)
     pts = mapping.load_points(args.input, args.scene, args.n, args.seed, args.camera, args.drop_invalid,
-                              args.max_depth)
+                              args.max_depth, args.skip_bad_rows)
     s = mapping.FitSettings(k=args.k, backend=args.backend, preset=args.preset, km_iters=args.km_iters,
                             em_iters=args.em_iters, tol=args.tol, init=args.init, seed=args.seed,
                             var_floor=args.var_floor, sim=args.sim, k_max=args.k_max, clock_mhz=args.clock_mhz)
@@ -77,6 +101,7 @@ def cmd_fps(args) -> int:
     from .apps import scenes
     from .hw import cosim
 
+    outputs.preflight(args.out)
     pts = scenes.load_scene(args.scene, n_target=args.n, seed=args.seed)
     t = cosim.table3(pts, args.ks, args.preset, args.sim, args.k_max, args.clock_mhz, args.km_iters, args.em_iters)
     for n in t["notes"]:
@@ -105,6 +130,7 @@ def cmd_spec(args) -> int:
 def cmd_calibrate(args) -> int:
     from .apps import calibrate, scenes
 
+    outputs.preflight(args.out)
     pts = scenes.load_scene(args.scene, n_target=args.n, seed=args.seed, max_depth=args.max_depth)
     kind = next((k for k in ("rules", "grid", "floor", "rstd", "far") if getattr(args, k)), "g_frac")
     rows = []
@@ -119,6 +145,7 @@ def cmd_calibrate(args) -> int:
 def cmd_register(args) -> int:
     from .apps import register
 
+    outputs.preflight(args.out)
     src, tgt = register.Mixture.from_file(args.source), register.Mixture.from_file(args.target)
     r = register.register(src, tgt, init=register.read_transform(args.init) if args.init else None,
                           isoplanar=not args.no_isoplanar)
@@ -135,6 +162,7 @@ def cmd_table1(args) -> int:
     presets = args.presets.split(",") if args.presets else spec.preset_names()
     for p in presets:
         spec.preset(p)
+    outputs.preflight(dirs=[args.out_dir])
     outputs.write_study(args.out_dir, experiments.study_table1(
         bunny, args.k, args.trials, presets, args.seed, args.km_iters, args.em_iters, args.pair_trials, args.jobs,
         args.quick))
@@ -145,6 +173,7 @@ def cmd_odometry(args) -> int:
     from .apps import odometry, scenes
 
     tum = _shared_data("game odometry", scenes.TUM_FR3, "groundtruth.txt")
+    outputs.preflight(dirs=[args.out_dir])
     outputs.write_study(args.out_dir, odometry.study(tum, args.n, args.k, args.frames, args.km_iters, args.em_iters,
                                                      args.seed, args.quick, args.max_depth))
     return 0
@@ -156,6 +185,7 @@ def cmd_navigate(args) -> int:
     presets = args.presets.split(",")
     for p in presets:
         spec.preset(p)
+    outputs.preflight(dirs=[args.out_dir])
     outputs.write_study(args.out_dir, navigate.study(presets, args.k, args.n, args.seed, args.km_iters, args.em_iters,
                                                      args.scene, args.quick))
     return 0
@@ -164,6 +194,7 @@ def cmd_navigate(args) -> int:
 def cmd_bench(args) -> int:
     from .hw.bench import run_bench
 
+    outputs.preflight(args.out)
     report = run_bench(args.n, args.k, args.km_iters, args.em_iters, args.repeats, cosim=not args.no_cosim)
     outputs.write_json(args.out, report)
     outputs.line(f"wrote {args.out}")
@@ -173,36 +204,39 @@ def cmd_bench(args) -> int:
 # ------------------------------------------------------------------ the parser
 def build_parser() -> argparse.ArgumentParser:
     # options several subcommands share, declared once
-    sched = argparse.ArgumentParser(add_help=False)
-    sched.add_argument("--km-iters", type=_positive_int, default=10, help="K-means passes (default 10)")
-    sched.add_argument("--em-iters", type=_positive_int, default=25, help="EM passes (default 25)")
-    seed = argparse.ArgumentParser(add_help=False)
-    seed.add_argument("--seed", type=int, default=0, help="seed of synthetic scenes and random choices")
-    quick = argparse.ArgumentParser(add_help=False)
+    sched = _Parser(add_help=False)
+    sched.add_argument("--km-iters", type=_count, default=10, help="K-means passes (default 10)")
+    sched.add_argument("--em-iters", type=_count, default=25, help="EM passes (default 25)")
+    seed = _Parser(add_help=False)
+    seed.add_argument("--seed", type=_count, default=0, help="seed of synthetic scenes and random choices")
+    quick = _Parser(add_help=False)
     quick.add_argument("--quick", action="store_true", help="a small, fast version (tests)")
     quick.add_argument("--out-dir", default="out")
 
-    ap = argparse.ArgumentParser(prog="game", description="GAME: GMM mapping engine (models, PS, tools)")
-    sub = ap.add_subparsers(dest="cmd", required=True)
+    ap = _Parser(prog="game", description="GAME: GMM mapping engine (models, PS, tools)")
+    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
 
     f = sub.add_parser("fit", parents=[sched, seed], help="build a GMM map from a point cloud or a named scene")
     src = f.add_mutually_exclusive_group(required=True)
     src.add_argument("input", nargs="?", help="point cloud (.ply .pcd .xyz .pts) or TUM depth .png")
     src.add_argument("--scene", help="named scene: room, blobs, bunny, tum-fr3, pcl-office")
-    f.add_argument("--k", type=int, required=True, help="number of components (1..128)")
-    f.add_argument("--n", type=_positive_int, default=None, help="voxel-filter to about N points")
+    f.add_argument("--k", type=_positive_int, required=True, help="number of components (1..128)")
+    f.add_argument("--n", type=_positive_int, default=None,
+                   help="voxel-filter to about N points (within 10 %%; a smaller cloud is used as it is)")
     f.add_argument("--backend", choices=["float", "fixed", "rtl"], default="fixed",
                    help="float reference, bit-exact model, or the RTL in co-simulation")
     f.add_argument("--sim", choices=["verilator", "icarus"], default="verilator", help="simulator (--backend rtl)")
-    f.add_argument("--k-max", type=int, default=None,
+    f.add_argument("--k-max", type=_positive_int, default=None,
                    help="K_MAX of the RTL build (--backend rtl; default 128 on Verilator, next power of 2 on Icarus)")
-    f.add_argument("--clock-mhz", type=float, default=250.0, help="clock for the fps estimate (--backend rtl)")
+    f.add_argument("--clock-mhz", type=_positive_float, default=250.0,
+                   help="clock for the fps estimate (--backend rtl)")
     f.add_argument("--preset", default=None, help="fixed-point preset exp2..exp6 (default exp5)")
-    f.add_argument("--tol", type=float, default=None, help="stop EM when mean log-likelihood changes < TOL")
-    f.add_argument("--var-floor", type=float, default=None, metavar="M2",
+    f.add_argument("--tol", type=_positive_float, default=None,
+                   help="stop EM when mean log-likelihood changes < TOL")
+    f.add_argument("--var-floor", type=_positive_float, default=None, metavar="M2",
                    help="a variance floor of UpdateParam in m^2, on top of reg_covar (1e-6, added) and, for "
                         "fixed, the grid's own floor (docs/numerics.md section 8); float and fixed backends")
-    f.add_argument("--max-depth", type=float, default=None, metavar="M",
+    f.add_argument("--max-depth", type=_positive_float, default=None, metavar="M",
                    help="depth images: drop pixels farther than M metres (off unless given)")
     f.add_argument("--strict", action="store_true",
                    help="treat a grid warning (crowded cells, dropped points) as an error: exit 2, no output")
@@ -210,6 +244,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="initial means: equal intervals (Alg. 3) or random points (--seed)")
     f.add_argument("--camera", help="intrinsics file for a depth PNG (TUM camera.txt format)")
     f.add_argument("--drop-invalid", action="store_true", help="drop NaN/inf points instead of failing")
+    f.add_argument("--skip-bad-rows", action="store_true",
+                   help="XYZ/PTS files: skip rows that are not numbers instead of failing")
     f.add_argument("--out", help="map file (.gmm, CSV); without it no map is written")
     f.add_argument("--report", help="JSON report")
     f.add_argument("--plot", help="PNG plot")
@@ -232,10 +268,10 @@ def build_parser() -> argparse.ArgumentParser:
                                                          "studies behind spec.json, on a scene")
     c.add_argument("--scene", default="room")
     c.add_argument("--n", type=_positive_int, default=90_000)
-    c.add_argument("--k", type=int, default=128)
+    c.add_argument("--k", type=_positive_int, default=128)
     c.add_argument("--preset", default=None)
-    c.add_argument("--em-iters", type=_positive_int, default=25)
-    c.add_argument("--max-depth", type=float, default=None, help="depth-image scenes: cut at this depth (m)")
+    c.add_argument("--em-iters", type=_count, default=25)
+    c.add_argument("--max-depth", type=_positive_float, default=None, help="depth-image scenes: cut at this depth (m)")
     cg = c.add_mutually_exclusive_group()
     cg.add_argument("--rules", action="store_true", help="compare the per-pass g_frac rules instead")
     cg.add_argument("--floor", action="store_true",
@@ -244,7 +280,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="compare the far-point rules (dropped as in the paper, nearest by L1 or L2 in sigma)")
     cg.add_argument("--rstd", action="store_true",
                     help="compare RStd fractions (--f-rstd) with the A_SHIFT rule and a fixed A shift instead")
-    c.add_argument("--f-rstd", type=lambda v: [int(x) for x in v.split(",")], default=None,
+    c.add_argument("--f-rstd", type=_int_list, default=None,
                    help="RStd fractions for --rstd (default: the spec's)")
     cg.add_argument("--grid", action="store_true",
                     help="compare the point-grid rules (Eq. 10, one covering step, per-axis steps) instead")
@@ -263,15 +299,15 @@ def build_parser() -> argparse.ArgumentParser:
                        help="the paper's Table I: registration error per preset on the bunny")
     t.add_argument("--trials", type=_positive_int, default=100)
     t.add_argument("--pair-trials", type=_positive_int, default=10, help="starts for the real scan pair")
-    t.add_argument("--k", type=int, default=64)
+    t.add_argument("--k", type=_positive_int, default=64)
     t.add_argument("--presets", help="comma-separated (default: exp1..exp6)")
-    t.add_argument("--jobs", type=int, default=2, help="worker processes")
+    t.add_argument("--jobs", type=_positive_int, default=2, help="worker processes")
     t.set_defaults(func=cmd_table1)
 
     o = sub.add_parser("odometry", parents=[sched, seed, quick],
                        help="frame-to-frame D2D odometry on TUM fr3 (the paper's Fig. 4)")
     o.add_argument("--n", type=_positive_int, default=30_000, help="points per frame after voxel filtering")
-    o.add_argument("--k", type=int, default=128)
+    o.add_argument("--k", type=_positive_int, default=128)
     o.add_argument("--frames", type=_positive_int, default=None, help="use only the first FRAMES frames")
     o.add_argument("--max-depth", type=_positive_float, default=None, metavar="M",
                    help="drop pixels farther than M metres in every frame (off unless given)")
@@ -283,41 +319,54 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--scene", choices=["boxes", "sparse"], default="boxes",
                    help="boxes: four box obstacles; sparse: a box and three sparsely seen 0.2 m posts")
     v.add_argument("--n", type=_positive_int, default=30_000)
-    v.add_argument("--k", type=int, default=64)
+    v.add_argument("--k", type=_positive_int, default=64)
     v.set_defaults(func=cmd_navigate)
 
     p = sub.add_parser("fps", parents=[sched, seed],
                        help="Table III: ms per pass and fps from the co-simulation's cycle counts")
     p.add_argument("--scene", default="room")
     p.add_argument("--n", type=_positive_int, default=90_000)
-    p.add_argument("--ks", type=lambda v: [int(x) for x in v.split(",")], default=[32, 64, 128])
+    p.add_argument("--ks", type=_int_list, default=[32, 64, 128])
     p.add_argument("--preset", default="exp5")
     p.add_argument("--sim", choices=["verilator", "icarus"], default="verilator")
-    p.add_argument("--k-max", type=int, default=None)
-    p.add_argument("--clock-mhz", type=float, default=250.0)
+    p.add_argument("--k-max", type=_positive_int, default=None)
+    p.add_argument("--clock-mhz", type=_positive_float, default=250.0)
     p.add_argument("--out", default="out/fps.json")
     p.set_defaults(func=cmd_fps)
 
     b = sub.add_parser("bench", parents=[sched], help="frame time of the models vs scikit-learn (medians, ratios)")
     b.add_argument("--n", type=_positive_int, default=90_000)
-    b.add_argument("--k", type=int, default=128)
-    b.add_argument("--repeats", type=int, default=3)
+    b.add_argument("--k", type=_positive_int, default=128)
+    b.add_argument("--repeats", type=_positive_int, default=3)
     b.add_argument("--no-cosim", action="store_true", help="skip the full-frame co-simulation")
     b.add_argument("--out", default="out/bench.json")
     b.set_defaults(func=cmd_bench)
+    for cmd in sub.choices.values():
+        cmd.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    """Exit status: 0 success; 2 bad input or arguments (one line); 1 an internal error (one line, the
+    traceback with --debug) or a failed co-simulation; 130 on Ctrl-C."""
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # -h (0) or a bad argument (2, one line already printed)
+        return int(exc.code or 0)
     try:
         return args.func(args)
     except InputError as exc:
         outputs.error(str(exc))
         return 2
-    except KeyError as exc:  # unknown preset
-        outputs.error(exc.args[0])
-        return 2
+    except KeyboardInterrupt:
+        outputs.error("interrupted (Ctrl-C); outputs left as they were")
+        return 130
+    except Exception as exc:
+        if args.debug:
+            raise
+        msg = str(exc).splitlines()[0] if str(exc) else ""
+        outputs.error(f"internal error: {type(exc).__name__}: {msg} (rerun with --debug for the traceback)")
+        return 1
 
 
 if __name__ == "__main__":

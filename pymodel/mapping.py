@@ -13,18 +13,25 @@ from pathlib import Path
 
 import numpy as np
 
-from .apps.io import InputError
 from .core import float_ref, spec
+from .core.errors import InputError
 
 BACKENDS = ("float", "fixed", "rtl")
 
 
+N_TOLERANCE = 0.1  # --n: the voxel filter must land within 10 % of the count asked for
+
+
 def load_points(input_path: str | None = None, scene: str | None = None, n: int | None = None, seed: int = 0,
-                camera: str | None = None, drop_invalid: bool = False, max_depth: float | None = None) -> np.ndarray:
+                camera: str | None = None, drop_invalid: bool = False, max_depth: float | None = None,
+                skip_bad_rows: bool = False) -> np.ndarray:
     """The cloud to map, (N, 3) metres: a named scene, a point-cloud file, or a depth PNG with its
-    camera file; voxel-filtered to about ``n`` points when given. Raises InputError."""
+    camera file; voxel-filtered to about ``n`` points when given (a cloud with at most ``n`` points is
+    used as it is; a count the voxel filter cannot come within 10 % of is an error). Raises InputError."""
     from .apps import io, scenes
 
+    if n is not None and n < 1:
+        raise InputError(f"--n must be at least 1, got {n}")
     if max_depth is not None and not (max_depth > 0 and np.isfinite(max_depth)):
         raise InputError(f"--max-depth must be a positive depth in metres, got {max_depth}")
     if scene:
@@ -39,9 +46,13 @@ def load_points(input_path: str | None = None, scene: str | None = None, n: int 
         else:
             if max_depth is not None:
                 raise InputError("--max-depth applies to depth images (.png with --camera), not to point clouds")
-            pts = io.load_cloud(path, drop_invalid=drop_invalid)
-        if n:
+            pts = io.load_cloud(path, drop_invalid=drop_invalid, skip_bad_rows=skip_bad_rows)
+        if n is not None:
+            before = pts.shape[0]
             pts = io.voxel_downsample_to(pts, n)
+            if before > n and abs(pts.shape[0] - n) > N_TOLERANCE * n:
+                raise InputError(f"--n {n}: the voxel filter cannot bring this cloud of {before} points within "
+                                 f"{N_TOLERANCE:.0%} of {n} points; ask for more")
     return io.check_points(pts)
 
 
@@ -73,8 +84,15 @@ class FitSettings:
             raise InputError(f"N = {n_points} exceeds the supported maximum {spec.n_max()} (use --n to filter)")
         if self.k > n_points:
             raise InputError(f"K = {self.k} exceeds the number of points N = {n_points}")
+        if self.km_iters < 0 or self.em_iters < 0:
+            raise InputError(f"iteration counts must be >= 0, got --km-iters {self.km_iters} "
+                             f"--em-iters {self.em_iters}")
         if self.km_iters + self.em_iters == 0:
             raise InputError("nothing to do: --km-iters and --em-iters are both 0")
+        if self.tol is not None and not (self.tol > 0 and np.isfinite(self.tol)):
+            raise InputError(f"--tol must be a positive change of the mean log-likelihood (nats), got {self.tol}")
+        if not (self.clock_mhz > 0 and np.isfinite(self.clock_mhz)):
+            raise InputError(f"--clock-mhz must be a positive frequency, got {self.clock_mhz}")
         if self.var_floor is not None:
             if not (self.var_floor > 0 and np.isfinite(self.var_floor)):
                 raise InputError(f"--var-floor must be a positive variance in m^2, got {self.var_floor}")

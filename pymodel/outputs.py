@@ -1,6 +1,7 @@
 """Everything the `game` command prints or writes, in one place: one-line messages on stderr, the
-summaries on stdout, and the output files (maps, reports, plots, experiment records), each written
-atomically (pymodel.apps.io)."""
+summaries on stdout, and the output files (maps, reports, plots, experiment records). A command's
+outputs are checked before its work starts (:func:`preflight`) and written all-or-nothing
+(pymodel.apps.io.Outputs): a run that fails leaves every previous output as it was."""
 
 from __future__ import annotations
 
@@ -29,19 +30,29 @@ def line(text: str = "") -> None:
 
 
 # ------------------------------------------------------------------ game fit
+def preflight(*paths, dirs=()) -> None:
+    """Refuse now, before the work, any output file or folder that could not be written (InputError)."""
+    io.Outputs(paths)
+    for d in dirs:
+        io.check_dir_target(d)
+
+
 def write_fit(res, points: np.ndarray, report: dict, out: str | None, report_path: str | None,
               plot_path: str | None) -> list[str]:
-    """The map (.gmm), the JSON report and the plot, those asked for; returns what was written."""
+    """The map (.gmm), the JSON report and the plot, those asked for, all or none; returns what was
+    written."""
     from .apps.plot import plot_map
 
-    if out:
-        io.write_gmm(out, res.params)
-    if report_path:
-        io.write_json(report_path, report)
-    if plot_path:
-        plot_map(plot_path, points, res.params, title=f"{report['input']}: {report['backend']} {report['preset']}, "
-                                                      f"K={report['k']}, N={report['n_points']}")
-    return [f for f in (out, report_path, plot_path) if f]
+    with io.Outputs([out, report_path, plot_path]) as batch:
+        if out:
+            batch.text(out, io.gmm_text(res.params))
+        if report_path:
+            batch.text(report_path, io.json_text(report))
+        if plot_path:
+            title = (f"{report['input']}: {report['backend']} {report['preset']}, K={report['k']}, "
+                     f"N={report['n_points']}")
+            batch.file(plot_path, lambda tmp: plot_map(tmp, points, res.params, title=title))
+        return batch.commit()
 
 
 def print_fit(report: dict, written: list[str]) -> None:
@@ -72,13 +83,13 @@ def write_study(out_dir: str | Path, study) -> None:
     """An experiment's markdown (printed and <stem>.md), JSON record and figure, in ``out_dir``."""
     out = Path(out_dir)
     print(study.text)
-    io.write_json(out / f"{study.stem}.json", study.record)
-    io.atomic_write(out / f"{study.stem}.md", study.text + "\n")
-    names = [out / f"{study.stem}.json", out / f"{study.stem}.md"]
-    if study.plot:
-        study.plot(out / f"{study.stem}.png")
-        names.append(out / f"{study.stem}.png")
-    print("wrote " + ", ".join(str(n) for n in names))
+    names = [out / f"{study.stem}.json", out / f"{study.stem}.md"] + ([out / f"{study.stem}.png"] if study.plot else [])
+    with io.Outputs(names) as batch:
+        batch.text(names[0], io.json_text(study.record))
+        batch.text(names[1], study.text + "\n")
+        if study.plot:
+            batch.file(names[2], study.plot)
+        print("wrote " + ", ".join(batch.commit()))
 
 
 def write_json(path: str | Path | None, obj) -> None:

@@ -118,7 +118,7 @@ def test_variance_floor_reaches_update_param(tmp_path, capsys):
 
 def test_console_script_exit_status(tmp_path):
     game = [sys.executable, "-m", "pymodel.cli"]
-    r = subprocess.run(game + ["fit", "--scene", "blobs", "--k", "0", "--out", str(tmp_path / "x.gmm")],
+    r = subprocess.run(game + ["fit", "--scene", "blobs", "--k", "129", "--out", str(tmp_path / "x.gmm")],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "K must be in 1..128" in r.stderr
     r = subprocess.run(game + ["spec", "--verilog", "exp5"], capture_output=True, text=True)

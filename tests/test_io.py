@@ -30,7 +30,7 @@ def test_bad_files(tmp_path):
         io.load_cloud(tmp_path / "missing.ply")
     junk = tmp_path / "junk.ply"
     junk.write_text("this is not a ply file\n")
-    with pytest.raises(io.InputError, match="no points"):
+    with pytest.raises(io.InputError, match="not a PLY file"):
         io.load_cloud(junk)
     txt = tmp_path / "points.txt"
     txt.write_text("1 2 3\n")

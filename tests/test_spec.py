@@ -34,7 +34,7 @@ def test_presets_follow_table_i(name):
 def test_default_is_exp5_and_exp1_is_float():
     assert spec.preset().name == "exp5"
     assert spec.preset("exp1").is_float
-    with pytest.raises(KeyError):
+    with pytest.raises(spec.InputError, match="unknown preset"):
         spec.preset("exp9")
 
 

@@ -1,4 +1,5 @@
-"""Point-cloud I/O through open3d, and the .gmm map format.
+"""Point-cloud I/O (open3d, after pymodel.apps.cloudfiles has checked the file), the .gmm map
+format, and outputs written all-or-nothing.
 
 Every loader returns float64 (N,3) metres, finite, N >= 1, or raises InputError
 with a one-line message (the CLI turns it into exit status 2).
@@ -6,17 +7,20 @@ with a one-line message (the CLI turns it into exit status 2).
 
 from __future__ import annotations
 
+import contextlib
+import math
 import os
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ..core.errors import InputError
 from ..core.update import Params
+from . import cloudfiles
 
-
-class InputError(ValueError):
-    """Bad user input: a one-line message, exit status 2 in the CLI."""
+__all__ = ["InputError", "load_cloud", "depth_to_cloud", "read_tum_camera", "check_points", "voxel_downsample_to",
+           "write_gmm", "read_gmm", "read_gmm_full", "write_json", "atomic_write", "Outputs", "check_target"]
 
 
 def _o3d():
@@ -24,6 +28,27 @@ def _o3d():
 
     o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
     return o3d
+
+
+@contextlib.contextmanager
+def quiet_native():
+    """Silence what native code prints on fds 1 and 2 (open3d's RPly and file-format messages), so
+    the user sees only our one line; Python's own streams are flushed first and unaffected after."""
+    import sys
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        os.dup2(null, 2)
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (*saved, null):
+            os.close(fd)
 
 
 def check_points(pts: np.ndarray, what: str = "point cloud") -> np.ndarray:
@@ -38,23 +63,37 @@ def check_points(pts: np.ndarray, what: str = "point cloud") -> np.ndarray:
     return a
 
 
-def load_cloud(path: str | os.PathLike, drop_invalid: bool = False) -> np.ndarray:
-    """PLY, PCD (or XYZ/PTS) through open3d.
+def load_cloud(path: str | os.PathLike, drop_invalid: bool = False, skip_bad_rows: bool = False) -> np.ndarray:
+    """PLY, PCD (through open3d, the file checked against its header first) or XYZ/XYZN/XYZRGB/PTS
+    (every row parsed; a bad row is an error naming its line unless ``skip_bad_rows``).
 
     Non-finite points are an error unless ``drop_invalid`` (organized depth-camera
     clouds mark missing pixels with NaN; dropping them is then the intent).
     """
     p = Path(path)
     if not p.is_file():
-        raise InputError(f"{p}: no such file")
+        raise InputError(f"{p}: no such file" if not p.exists() else f"{p}: not a regular file")
     ext = p.suffix.lower()
-    if ext not in (".ply", ".pcd", ".xyz", ".xyzn", ".xyzrgb", ".pts"):
+    if ext not in (".ply", ".pcd", *cloudfiles.XYZ_COLUMNS):
         raise InputError(f"{p}: unsupported point-cloud format {ext!r} (use .ply, .pcd, .xyz, .pts)")
-    o3d = _o3d()
-    pc = o3d.io.read_point_cloud(str(p), remove_nan_points=False, remove_infinite_points=False)
-    pts = np.asarray(pc.points)
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{p}: cannot read: {exc.strerror}") from None
+    if ext in cloudfiles.XYZ_COLUMNS:
+        pts, _skipped = cloudfiles.read_xyz(data, ext, str(p), skip_bad_rows)
+    else:
+        expect = cloudfiles.check_ply(data, str(p)) if ext == ".ply" else cloudfiles.check_pcd(data, str(p))
+        o3d = _o3d()
+        with quiet_native():
+            pc = o3d.io.read_point_cloud(str(p), format="ply" if ext == ".ply" else "pcd",
+                                         remove_nan_points=False, remove_infinite_points=False)
+        pts = np.asarray(pc.points)
+        if pts.shape[0] != expect:
+            raise InputError(f"{p}: the header declares {expect} points, open3d read {pts.shape[0]} "
+                             "(an unsupported variant of the format?)")
     if pts.shape[0] == 0:
-        raise InputError(f"{p}: no points could be read (empty or malformed file)")
+        raise InputError(f"{p}: no points (N = 0)")
     if drop_invalid:
         pts = pts[np.isfinite(pts).all(axis=1)]
     try:
@@ -72,15 +111,26 @@ def depth_to_cloud(depth_png: str | os.PathLike, fx: float, fy: float, cx: float
     ``max_depth`` (metres): drop pixels farther than that (off unless given)."""
     p = Path(depth_png)
     if not p.is_file():
-        raise InputError(f"{p}: no such file")
+        raise InputError(f"{p}: no such file" if not p.exists() else f"{p}: not a regular file")
+    if p.read_bytes()[:8] != b"\x89PNG\r\n\x1a\n":
+        raise InputError(f"{p}: not a PNG file")
+    _check_intrinsics(str(p), fx, fy, cx, cy, depth_scale)
     o3d = _o3d()
-    img = o3d.io.read_image(str(p))
-    if np.asarray(img).size == 0:
-        raise InputError(f"{p}: not a readable depth image")
+    with quiet_native():
+        img = o3d.io.read_image(str(p))
     arr = np.asarray(img)
+    if arr.size == 0:
+        raise InputError(f"{p}: not a readable depth image")
+    if arr.ndim != 2:
+        raise InputError(f"{p}: expected a single-channel depth image, got {arr.shape[2]} channels")
     if arr.dtype != np.uint16:
         raise InputError(f"{p}: expected a 16-bit depth PNG, got {arr.dtype}")
-    h, w = arr.shape[:2]
+    h, w = arr.shape
+    if not (0 <= cx <= w and 0 <= cy <= h):
+        raise InputError(f"{p}: the principal point ({cx:g}, {cy:g}) lies outside the {w} x {h} image "
+                         "(wrong camera file?)")
+    if not (arr > 0).any():
+        raise InputError(f"{p}: no valid depth pixels (all 0)")
     intr = o3d.camera.PinholeCameraIntrinsic(w, h, fx, fy, cx, cy)
     pc = o3d.geometry.PointCloud.create_from_depth_image(
         img, intr, depth_scale=depth_scale, depth_trunc=1e9 if max_depth is None else max_depth,
@@ -90,9 +140,25 @@ def depth_to_cloud(depth_png: str | os.PathLike, fx: float, fy: float, cx: float
     return check_points(np.asarray(pc.points), what)
 
 
+def _check_intrinsics(what: str, fx, fy, cx, cy, depth_scale) -> None:
+    vals = dict(fx=fx, fy=fy, cx=cx, cy=cy, depth_scale=depth_scale)
+    if not all(math.isfinite(v) for v in vals.values()):
+        raise InputError(f"{what}: camera intrinsics must be finite, got {vals}")
+    if fx <= 0 or fy <= 0 or depth_scale <= 0:
+        raise InputError(f"{what}: fx, fy and depth_scale must be positive, got fx={fx:g} fy={fy:g} "
+                         f"depth_scale={depth_scale:g}")
+
+
 def read_tum_camera(path: str | os.PathLike) -> dict:
     """camera.txt as in ../shared/data/tum_rgbd: '#' comments, then 'fx fy cx cy [depth_scale ...]'."""
-    for line in Path(path).read_text().splitlines():
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{p}: no such camera file")
+    try:
+        text = p.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{p}: cannot read the camera file ({exc})") from None
+    for line in text.splitlines():
         line = line.split("#", 1)[0].strip()
         if not line:
             continue
@@ -104,6 +170,7 @@ def read_tum_camera(path: str | os.PathLike) -> dict:
             break
         cam = dict(fx=vals[0], fy=vals[1], cx=vals[2], cy=vals[3])
         cam["depth_scale"] = vals[4] if len(vals) > 4 else 5000.0
+        _check_intrinsics(str(p), **cam)
         return cam
     raise InputError(f"{path}: no 'fx fy cx cy' line")
 
@@ -125,6 +192,8 @@ def voxel_downsample_to(pts: np.ndarray, n_target: int, tol: float = 0.02) -> np
     if pts.shape[0] <= n_target:
         return pts
     ext = float(np.max(pts.max(axis=0) - pts.min(axis=0)))
+    if ext == 0:
+        return pts[:1]  # every point the same
     lo, hi = 1e-6 * ext, ext
     best = pts
     for _ in range(60):
@@ -142,16 +211,21 @@ def voxel_downsample_to(pts: np.ndarray, n_target: int, tol: float = 0.02) -> np
 
 
 # ------------------------------------------------------------------ .gmm
-def write_gmm(path: str | os.PathLike, p: Params) -> None:
-    """gira3d-style CSV: one row per component: mean (3), covariance (9, row-major), weight.
-
-    Written to a temporary file and renamed, so a failure leaves no half-written map.
-    """
+def gmm_text(p: Params) -> str:
+    """gira3d-style CSV: one row per component: mean (3), covariance (9, row-major), weight."""
     k = p.k
     cov = np.zeros((k, 9))
     cov[:, 0], cov[:, 4], cov[:, 8] = p.var[:, 0], p.var[:, 1], p.var[:, 2]
     rows = np.hstack([p.mu, cov, p.pi[:, None]])
-    atomic_write(path, "\n".join(",".join(f"{v:.9g}" for v in row) for row in rows) + "\n")
+    if not np.isfinite(rows).all():
+        raise ValueError("the map has non-finite parameters")  # an internal error: UpdateParam never makes them
+    return "\n".join(",".join(f"{v:.9g}" for v in row) for row in rows) + "\n"
+
+
+def write_gmm(path: str | os.PathLike, p: Params) -> None:
+    """A .gmm map (:func:`gmm_text`), written to a temporary file and renamed, so a failure leaves no
+    half-written map."""
+    atomic_write(path, gmm_text(p))
 
 
 def read_gmm_full(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -170,6 +244,9 @@ def read_gmm_full(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np.n
     cov = rows[:, 3:12].reshape(-1, 3, 3)
     if not np.allclose(cov, cov.transpose(0, 2, 1), rtol=1e-6, atol=1e-12):
         raise InputError(f"{p}: a covariance is not symmetric")
+    if np.any(np.linalg.eigvalsh(cov) <= 0):
+        bad = int(np.nonzero((np.linalg.eigvalsh(cov) <= 0).any(axis=1))[0][0])
+        raise InputError(f"{p}: the covariance of component {bad} (row {bad + 1}) is not positive definite")
     if np.any(rows[:, 12] < 0) or rows[:, 12].sum() <= 0:
         raise InputError(f"{p}: weights must be >= 0 and not all 0")
     return rows[:, 12].copy(), rows[:, :3].copy(), cov
@@ -184,11 +261,137 @@ def read_gmm(path: str | os.PathLike) -> Params:
     return Params(pi=w, mu=mu, var=np.stack([cov[:, 0, 0], cov[:, 1, 1], cov[:, 2, 2]], axis=1))
 
 
-def write_json(path: str | os.PathLike, obj) -> None:
-    """A JSON report, written atomically."""
+def json_safe(obj, where: str = "") -> tuple[object, dict]:
+    """``obj`` with every non-finite float replaced by None, and {where: "nan" | "inf" | "-inf"} of those
+    replaced (JSON has no NaN; a report says which values were not finite instead)."""
+    bad: dict[str, str] = {}
+
+    def walk(o, at):
+        if isinstance(o, dict):
+            return {k: walk(v, f"{at}.{k}" if at else str(k)) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [walk(v, f"{at}[{i}]") for i, v in enumerate(o)]
+        if isinstance(o, (float, np.floating)) and not math.isfinite(float(o)):
+            bad[at] = str(float(o))
+            return None
+        if isinstance(o, np.generic):
+            return o.item()
+        return o
+
+    return walk(obj, where), bad
+
+
+def json_text(obj) -> str:
+    """Strict JSON (never NaN or Infinity): non-finite values become null, and a dict gains
+    ``non_finite`` naming them."""
     import json
 
-    atomic_write(path, json.dumps(obj, indent=2) + "\n")
+    clean, bad = json_safe(obj)
+    if bad:
+        if not isinstance(clean, dict):
+            clean = {"values": clean}
+        clean["non_finite"] = {"why": "JSON has no NaN or infinity: these values are null", "values": bad}
+    return json.dumps(clean, indent=2, allow_nan=False) + "\n"
+
+
+def write_json(path: str | os.PathLike, obj) -> None:
+    """A JSON report, written atomically."""
+    atomic_write(path, json_text(obj))
+
+
+def check_target(path: str | os.PathLike) -> Path:
+    """Refuse, before any work, an output that could not be written: an existing directory, an
+    existing read-only file, a folder that cannot be created or written (probed with a temporary
+    file). Returns the path."""
+    p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{p}: is a directory; give a file name")
+    if p.exists():
+        if not p.is_file():
+            raise InputError(f"{p}: exists and is not a regular file")
+        if not os.stat(p).st_mode & 0o222 or not os.access(p, os.W_OK):
+            raise InputError(f"{p}: is read-only; refusing to replace it")
+    parent = p.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError(f"{p}: cannot create it: {parent} is not a folder")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=parent, prefix=".game-probe.")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise InputError(f"{p}: cannot write in {parent}: {exc.strerror}") from None
+    return p
+
+
+def check_dir_target(path: str | os.PathLike) -> Path:
+    """An output folder: it may exist (as a folder) or be creatable, and must be writable."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"{p}: exists and is not a folder")
+    check_target(p / ".game-probe")
+    return p
+
+
+class Outputs:
+    """Several output files written all-or-nothing: each is staged as a temporary file beside its
+    target, and only when every one has been staged are they renamed into place; a failure
+    (or Ctrl-C) before that removes the temporaries and leaves every previous output untouched.
+
+    Use as ``with Outputs([a, b]) as out: out.text(a, ...); out.file(b, writer)``; targets are
+    checked (:func:`check_target`) on construction, i.e. before the work that produces them.
+    """
+
+    def __init__(self, targets):
+        self.targets = [Path(t) for t in targets if t]
+        seen = set()
+        for t in self.targets:
+            key = os.path.abspath(t)
+            if key in seen:
+                raise InputError(f"{t}: given as two outputs")
+            seen.add(key)
+            check_target(t)
+        self.staged: list[tuple[Path, Path]] = []
+
+    def _tmp(self, target: Path) -> Path:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=target.suffix)
+        os.close(fd)
+        self.staged.append((Path(tmp), target))
+        return Path(tmp)
+
+    def text(self, target, text: str | bytes) -> None:
+        tmp = self._tmp(Path(target))
+        tmp.write_bytes(text if isinstance(text, bytes) else text.encode())
+
+    def file(self, target, writer) -> None:
+        """``writer(tmp_path)`` writes the file (e.g. a plot) to the temporary path given."""
+        writer(self._tmp(Path(target)))
+
+    def commit(self) -> list[str]:
+        umask = os.umask(0)
+        os.umask(umask)
+        for tmp, _target in self.staged:
+            os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
+        for tmp, target in self.staged:
+            os.replace(tmp, target)
+        done = [str(t) for _, t in self.staged]
+        self.staged = []
+        return done
+
+    def discard(self) -> None:
+        for tmp, _ in self.staged:
+            tmp.unlink(missing_ok=True)
+        self.staged = []
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is not None:
+            self.discard()
+        return False
 
 
 def atomic_write(path: str | os.PathLike, text: str | bytes) -> None:

@@ -16,6 +16,8 @@ from importlib import resources
 
 import numpy as np
 
+from .errors import InputError
+
 
 @lru_cache(maxsize=1)
 def raw() -> dict:
@@ -251,7 +253,7 @@ def preset(name: str | None = None) -> Preset:
     name = (name or raw()["default_preset"]).lower()
     presets = raw()["presets"]
     if name not in presets:
-        raise KeyError(f"unknown preset {name!r}; choose one of {', '.join(presets)}")
+        raise InputError(f"unknown preset {name!r}; choose one of {', '.join(presets)}")
     return _derive(name, presets[name])
 
 
