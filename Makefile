@@ -19,7 +19,7 @@ JOBS ?= 2
 # Simulator environment exported by the helper (only once the venv exists).
 SIMENV = $(shell $(VPY) -m pymodel.hw.simenv --shell)
 
-.PHONY: help setup system-packages test sim lint run run-model regression fps synth bench clean distclean spec-check
+.PHONY: help setup system-packages test sim lint run run-model regression fps synth bench clean distclean spec-check formal
 
 help:
 	@echo "make setup   - install system packages (apt-get), the venv and pinned Python packages"
@@ -29,6 +29,7 @@ help:
 	@echo "make run     - main job: GMM map of the default room scene (N~90K, K=128, 10 Km + 25 EM) on the RTL (Verilator)"
 	@echo "make run-model - the same on the bit-exact model only"
 	@echo "make regression - full-system co-simulation matrix (scenes x K x N x presets), summary table"
+	@echo "make formal     - SymbiYosys proofs of the bus interfaces (formal/*.sby) and their mutations"
 	@echo "make fps     - Table III (ms per pass, fps) from the co-simulation's cycle counts"
 	@echo "make bench   - timing benchmark: fixed-point model and float reference vs scikit-learn"
 	@echo "make synth   - Yosys synth_xilinx of the IP at K_MAX=128 (SYNTH_TOP=kmem_core, SYNTH_K=, SYNTH_PRESET=)"
@@ -90,6 +91,9 @@ run-model: setup
 	$(VENV)/bin/game fit --scene room --k 128 --backend fixed --preset exp5 \
 	  --km-iters 10 --em-iters 25 \
 	  --out $(OUT)/room_model.gmm --report $(OUT)/room_model_report.json --plot $(OUT)/room_model.png
+
+formal: setup
+	$(VPY) -m pymodel.hw.formal --out-dir $(OUT)/formal
 
 regression: setup
 	$(SIMENV) $(VPY) -m pymodel.hw.regression --out-dir $(OUT)

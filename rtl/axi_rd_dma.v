@@ -19,7 +19,7 @@
  * and go idle once all requested beats have arrived. busy is high from start
  * until the last beat has arrived (normal) or all are dropped (cancel); the FIFO
  * may still hold beats for the consumer when busy falls in normal operation.
- * start is honoured only while !busy.
+ * start is honoured only while !busy and not in a cycle with cancel.
  */
 module axi_rd_dma #
 (
@@ -177,7 +177,9 @@ always @(posedge clk) begin
         flush_reg <= 1'b0;
     end
 
-    if (start && !busy) begin
+    // a cancel in the same cycle wins: a start beside it would leave flush set with beats to
+    // request, which nothing would ever request (found by formal/axi_rd_dma.sby)
+    if (start && !busy && !cancel) begin
         addr_reg <= addr;
         req_left_reg <= beats;
         rcv_left_reg <= beats;
@@ -194,6 +196,10 @@ always @(posedge clk) begin
         err_reg <= 1'b0;
     end
 end
+
+`ifdef FORMAL_AXI_RD_DMA
+`include "axi_rd_dma_props.vh"
+`endif
 
 endmodule
 

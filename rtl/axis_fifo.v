@@ -92,6 +92,23 @@ always @(posedge clk) begin
     end
 end
 
+`ifdef FORMAL_AXIS_PIPE
+// ---------------------------------------------------------------- formal (formal/axis_fifo.sby)
+localparam F_CAPACITY = DEPTH + 1;
+wire [ADDR_WIDTH:0] f_fill = wr_ptr_reg - rd_ptr_reg;  // RAM words (modulo 2 DEPTH)
+wire [7:0] f_occupancy = 8'(f_fill) + 8'(m_valid_reg);
+wire [DATA_WIDTH:0] f_queue_word;
+`include "axis_pipe_props.vh"
+// the queue: the output register (if valid), then the RAM from rd_ptr on
+wire [ADDR_WIDTH:0] f_ram_pos = rd_ptr_reg + (ADDR_WIDTH+1)'(f_ahead) - (ADDR_WIDTH+1)'(m_valid_reg);
+assign f_queue_word = m_valid_reg && f_ahead == 8'd0 ? m_word_reg : mem[f_ram_pos[ADDR_WIDTH-1:0]];
+always @(*) begin
+    if (f_past_valid && !rst) begin
+        assert(8'(f_fill) <= 8'(DEPTH));  // the pointers never overrun
+    end
+end
+`endif
+
 endmodule
 
 `resetall

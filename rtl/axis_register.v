@@ -105,6 +105,22 @@ always @(posedge clk) begin
     end
 end
 
+`ifdef FORMAL_AXIS_PIPE
+// ---------------------------------------------------------------- formal (formal/axis_register.sby)
+localparam F_CAPACITY = 2;
+wire [7:0] f_occupancy = 8'(m_valid_reg) + 8'(temp_valid_reg);
+wire [DATA_WIDTH:0] f_queue_word;
+`include "axis_pipe_props.vh"
+// the queue: the output register, then the parked word
+assign f_queue_word = f_ahead == 8'd0 ? m_word_reg : temp_word_reg;
+always @(*) begin
+    if (f_past_valid && !rst) begin
+        assert(!temp_valid_reg || m_valid_reg);    // a word is parked only behind a held one
+        assert(!temp_valid_reg || !s_ready_reg);   // and then the input is blocked
+    end
+end
+`endif
+
 endmodule
 
 `resetall

@@ -319,6 +319,10 @@ always @(posedge clk) begin
     end
 end
 
+`ifdef FORMAL_KMEM_REGS
+`include "kmem_regs_props.vh"
+`endif
+
 // verilator lint_off UNUSED
 wire unused = &{1'b0, s_axil_awprot, s_axil_arprot, s_axil_awaddr[1:0], s_axil_araddr[1:0]};
 // verilator lint_on UNUSED

@@ -1,0 +1,28 @@
+"""make formal's CI subset: the AXI-stream pipes and the AXI-Lite slave proven by k-induction, every
+cover statement reached, and each property mutation caught (pymodel/hw/formal.py)."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import pytest
+
+from pymodel.hw import formal
+
+
+@pytest.mark.skipif(not (formal.Path(sys.executable).parent / "yowasp-sby").exists(),
+                    reason="yowasp-sby is installed by make setup")
+def test_quick_formal_subset(tmp_path):
+    rc = formal.main(["--quick", "--out-dir", str(tmp_path)])
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert rc == 0, summary
+    jobs = summary["jobs"]
+    assert set(jobs) == {name for name, quick in formal.JOBS if quick}
+    for name, tasks in jobs.items():
+        assert tasks["prove"]["status"] == "PASS" and tasks["prove"]["how"] == "k-induction", name
+        assert tasks["cover"]["status"] == "PASS" and tasks["cover"]["unreached"] == 0, name
+    muts = summary["mutations"]
+    assert muts and all(m["killed"] for m in muts.values()), muts
+    # every interface in the subset has at least one mutation its proof must catch
+    assert {m["sby"] for m in muts.values()} == set(jobs)
