@@ -23,9 +23,13 @@
  */
 module axi_rd_dma #
 (
+    // AXI data width in bits (a power-of-two number of bytes)
     parameter DATA_WIDTH = 128,
+    // AXI address width
     parameter ADDR_WIDTH = 40,
+    // AXI ID width (one ID is used: responses in order)
     parameter ID_WIDTH = 1,
+    // width of the beat count of a transfer
     parameter LEN_WIDTH = 20,
     // 1..256 (AXI4 INCR)
     parameter MAX_BURST_LEN = 64,
@@ -80,9 +84,20 @@ localparam BLW = $clog2(MAX_BURST_LEN) + 1;
 localparam MW = LEN_WIDTH > 13 ? LEN_WIDTH : 13;
 
 initial begin
-    if (BYTES * 8 != DATA_WIDTH || (1 << BSH) != BYTES || BYTES > 4096 || MAX_BURST_LEN < 1
-            || MAX_BURST_LEN > 256 || FIFO_DEPTH < MAX_BURST_LEN || (1 << (CW - 1)) != FIFO_DEPTH) begin
-        $error("bad parameters (instance %m)");
+    if (BYTES * 8 != DATA_WIDTH || (1 << BSH) != BYTES) begin
+        $error("DATA_WIDTH must be a power-of-two number of bytes (instance %m)");
+        $finish;
+    end
+    if (BYTES > 4096) begin
+        $error("DATA_WIDTH must not exceed 4 KiB a beat (bursts are split at 4 KiB) (instance %m)");
+        $finish;
+    end
+    if (MAX_BURST_LEN < 1 || MAX_BURST_LEN > 256) begin
+        $error("MAX_BURST_LEN must be 1..256 (AXI4 INCR) (instance %m)");
+        $finish;
+    end
+    if (FIFO_DEPTH < MAX_BURST_LEN || (1 << (CW - 1)) != FIFO_DEPTH) begin
+        $error("FIFO_DEPTH must be a power of two >= MAX_BURST_LEN (instance %m)");
         $finish;
     end
 end

@@ -12,8 +12,11 @@
  */
 module param_load #
 (
+    // AXI data width in bits (whole parameter records per beat)
     parameter DATA_WIDTH = 128,
+    // components the core holds
     parameter K_MAX = 4,
+    // widths of mu, rstd and w (docs/numerics.md section 2)
     parameter BW_MU = 8,
     parameter BW_RSTD = 8,
     parameter BW_PI = 8,
@@ -53,9 +56,12 @@ localparam RPB = DATA_WIDTH / RW;  // records per beat
 localparam LW = RPB > 1 ? $clog2(RPB) : 1;
 
 initial begin
-    if (RPB < 1 || RPB * RW != DATA_WIDTH || (RPB > 1 && (1 << LW) != RPB)
-            || BW_MU > EW || BW_RSTD > EW || BW_PI > EW) begin
-        $error("bad parameters (instance %m)");
+    if (RPB < 1 || RPB * RW != DATA_WIDTH || (RPB > 1 && (1 << LW) != RPB)) begin
+        $error("DATA_WIDTH must hold a power-of-two number of 64*EB-bit parameter records (instance %m)");
+        $finish;
+    end
+    if (BW_MU > EW || BW_RSTD > EW || BW_PI > EW) begin
+        $error("BW_MU, BW_RSTD and BW_PI must fit an element of 8*EB bits (instance %m)");
         $finish;
     end
 end

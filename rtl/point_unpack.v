@@ -13,10 +13,13 @@
  */
 module point_unpack #
 (
+    // AXI data width in bits (whole point records per beat)
     parameter DATA_WIDTH = 128,
+    // point coordinate width (docs/numerics.md section 1)
     parameter BW_Z = 8,
     // bytes per element: 1 if BW_Z <= 8, else 2
     parameter EB = 1,
+    // width of the point count
     parameter N_WIDTH = 21
 )
 (
@@ -48,8 +51,12 @@ localparam PPB = DATA_WIDTH / RW;  // points per beat
 localparam LW = PPB > 1 ? $clog2(PPB) : 1;
 
 initial begin
-    if (PPB < 1 || PPB * RW != DATA_WIDTH || (PPB > 1 && (1 << LW) != PPB) || BW_Z > 8 * EB) begin
-        $error("bad parameters (instance %m)");
+    if (PPB < 1 || PPB * RW != DATA_WIDTH || (PPB > 1 && (1 << LW) != PPB)) begin
+        $error("DATA_WIDTH must hold a power-of-two number of 32*EB-bit point records (instance %m)");
+        $finish;
+    end
+    if (BW_Z > 8 * EB) begin
+        $error("BW_Z must fit an element of 8*EB bits (instance %m)");
         $finish;
     end
 end

@@ -19,10 +19,15 @@
  */
 module stat_writer #
 (
+    // AXI data width in bits (a power-of-two number of 64-bit words)
     parameter DATA_WIDTH = 128,
+    // AXI address width
     parameter ADDR_WIDTH = 40,
+    // AXI ID width (one ID is used)
     parameter ID_WIDTH = 1,
+    // width of the 64-bit word count of the block
     parameter LEN_WIDTH = 12,
+    // 1..256 (AXI4 INCR)
     parameter MAX_BURST_LEN = 64
 )
 (
@@ -75,9 +80,12 @@ localparam BLW = $clog2(MAX_BURST_LEN) + 1;
 localparam MW = LEN_WIDTH > 13 ? LEN_WIDTH : 13;
 
 initial begin
-    if (WPB * 64 != DATA_WIDTH || (1 << BSH) != BYTES || (WPB > 1 && (1 << LW) != WPB)
-            || MAX_BURST_LEN < 1 || MAX_BURST_LEN > 256) begin
-        $error("bad parameters (instance %m)");
+    if (WPB * 64 != DATA_WIDTH || (1 << BSH) != BYTES || (WPB > 1 && (1 << LW) != WPB)) begin
+        $error("DATA_WIDTH must be a power-of-two number of 64-bit words (instance %m)");
+        $finish;
+    end
+    if (MAX_BURST_LEN < 1 || MAX_BURST_LEN > 256) begin
+        $error("MAX_BURST_LEN must be 1..256 (AXI4 INCR) (instance %m)");
         $finish;
     end
 end
