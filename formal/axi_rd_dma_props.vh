@@ -49,7 +49,7 @@ always @(*) begin
     if (f_past_valid && !rst) begin
         // the block is beat-aligned and does not wrap
         if (start) begin
-            assume(addr[BSH-1:0] == 0);
+            assume((addr & ADDR_WIDTH'((1 << BSH) - 1)) == 0);  // beat-aligned (BSH may be 0)
             assume({1'b0, addr} + ((ADDR_WIDTH+1)'(beats) << BSH) <= (ADDR_WIDTH+1)'(1) << ADDR_WIDTH);
         end
         // the slave: only requested beats

@@ -113,6 +113,8 @@ def cmd_fps(args) -> int:
 
 def cmd_spec(args) -> int:
     if args.check_docs:
+        if not Path(args.check_docs).is_file():
+            raise InputError(f"{args.check_docs}: no such file")
         if spec.markdown_table() not in Path(args.check_docs).read_text():
             outputs.note(f"{args.check_docs}: the derived-format table is out of date; paste `game spec --markdown`")
             return 1

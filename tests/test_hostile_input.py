@@ -248,3 +248,35 @@ def test_fuzzed_files_never_crash_or_lose_outputs(tmp_path, capfd, clouds, name)
             m.write_bytes(OLD_MAP)
             r.write_bytes(OLD_REPORT)
     assert 2 in seen  # the truncations at least are refused
+
+
+def test_other_subcommands_follow_the_same_rules(tmp_path, capfd, clouds):
+    """register reads maps and a transform; the experiments write into a folder: bad input and
+    unwritable outputs are refused the same way, before any work."""
+    m, r = with_old_outputs(tmp_path)
+    good = tmp_path / "good.gmm"
+    good.write_text("0,0,0,1e-4,0,0,0,1e-4,0,0,0,1e-4,1\n1,0,0,1e-4,0,0,0,1e-4,0,0,0,1e-4,1\n")
+    bad_gmm = tmp_path / "bad.gmm"
+    bad_gmm.write_text("1,2,3\n")
+    nonpd = tmp_path / "nonpd.gmm"
+    nonpd.write_text("0,0,0,-1e-4,0,0,0,1e-4,0,0,0,1e-4,1\n")
+    bad_T = tmp_path / "T.txt"
+    bad_T.write_text("1 0 0\n0 1 0\n")
+    (tmp_path / "afile").write_bytes(b"")
+    cases = {
+        "register: malformed map": ["register", str(bad_gmm), str(good), "--out", str(m)],
+        "register: covariance not positive definite": ["register", str(nonpd), str(good), "--out", str(m)],
+        "register: missing map": ["register", str(tmp_path / "nope.gmm"), str(good), "--out", str(m)],
+        "register: bad initial transform": ["register", str(good), str(good), "--init", str(bad_T), "--out", str(m)],
+        "register: --out at a directory": ["register", str(good), str(good), "--out", str(tmp_path)],
+        "navigate: --out-dir is a file": ["navigate", "--quick", "--out-dir", str(tmp_path / "afile")],
+        "table1: --out-dir inside a file": ["table1", "--quick", "--out-dir", str(tmp_path / "afile" / "t")],
+        "odometry: --k 0": ["odometry", "--quick", "--k", "0", "--out-dir", str(tmp_path / "o")],
+        "navigate: unknown preset": ["navigate", "--quick", "--presets", "exp1,exp9", "--out-dir", str(tmp_path / "n")],
+        "calibrate: --out at a directory": ["calibrate", "--scene", "blobs", "--n", "500", "--k", "2", "--out",
+                                            str(tmp_path)],
+    }
+    for what, argv in cases.items():
+        rc, _, err = run(argv, capfd)
+        assert_refused(rc, err, tmp_path, m, r, what)
+        assert not (tmp_path / "o").exists() and not (tmp_path / "n").exists(), what
