@@ -23,15 +23,12 @@ import numpy as np
 
 from ..core.errors import InputError
 
-PLY_TYPES = {
-    "char": 1, "int8": 1, "uchar": 1, "uint8": 1, "short": 2, "int16": 2, "ushort": 2, "uint16": 2,
-    "int": 4, "int32": 4, "uint": 4, "uint32": 4, "float": 4, "float32": 4, "double": 8, "float64": 8,
-}
 PLY_NP = {
     "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2", "ushort": "u2",
     "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4", "float": "f4", "float32": "f4",
     "double": "f8", "float64": "f8",
 }
+PLY_TYPES = {name: np.dtype(code).itemsize for name, code in PLY_NP.items()}  # bytes per value
 PLY_FORMATS = ("ascii", "binary_little_endian", "binary_big_endian")
 MAX_HEADER = 1 << 16
 
@@ -52,7 +49,7 @@ def _split_header(data: bytes, end: bytes, what: str) -> tuple[list[str], int]:
         pos += len(raw)
         line = raw.strip()
         lines.append(line)
-        if line.split()[:1] == [end.decode().split()[0]] or line == end.decode():
+        if line.split()[:1] == [end.decode()]:
             return lines, pos
     raise InputError(f"{what}: the header never ends (no '{end.decode()}' line)")
 
