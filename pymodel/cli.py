@@ -72,8 +72,11 @@ def cmd_fit(args) -> int:
     outputs.preflight(args.out, args.report, args.plot)
     pts = mapping.load_points(args.input, args.scene, args.n, args.seed, args.camera, args.drop_invalid,
                               args.max_depth, args.skip_bad_rows)
+    from .core import converge
+
+    tol = converge.DEFAULT_TOL if args.tol == -1.0 else args.tol
     s = mapping.FitSettings(k=args.k, backend=args.backend, preset=args.preset, km_iters=args.km_iters,
-                            em_iters=args.em_iters, tol=args.tol, init=args.init, seed=args.seed,
+                            em_iters=args.em_iters, tol=tol, init=args.init, seed=args.seed,
                             var_floor=args.var_floor, sim=args.sim, k_max=args.k_max, clock_mhz=args.clock_mhz)
     s.validate(pts.shape[0])
     bar = tqdm(total=args.km_iters + args.em_iters, desc=f"{args.backend} K={args.k} N={pts.shape[0]}", unit="pass",
@@ -94,6 +97,46 @@ def cmd_fit(args) -> int:
     written = outputs.write_fit(res, pts, report, args.out, args.report, args.plot)
     if not args.quiet:
         outputs.print_fit(report, written)
+    return 0
+
+
+def cmd_stream(args) -> int:
+    from tqdm import tqdm
+
+    from . import mapping
+    from .apps import io, stream
+
+    frames = stream.list_frames(args.depth)
+    cam = io.read_tum_camera(args.camera)
+    out_dir = Path(args.out_dir)
+    stems = [f.stem for f in frames]
+    if len(set(stems)) != len(stems):
+        raise InputError(f"{args.depth}: two frames share a name; their maps would overwrite each other in {out_dir}")
+    report_path = args.report or out_dir / "stream.json"
+    plot_path = args.plot or out_dir / "stream.png"
+    maps = [out_dir / f"{st}.gmm" for st in stems]
+    outputs.preflight(report_path, plot_path, *maps, dirs=[out_dir])
+    s = stream.StreamSettings(k=args.k, n=args.n, backend=args.backend, preset=args.preset, tol=args.tol,
+                              km_iters=args.km_iters, em_iters=args.em_iters, cold_every=args.cold_every,
+                              max_depth=args.max_depth, sim=args.sim, k_max=args.k_max, rtl_frames=args.rtl_frames,
+                              clock_mhz=args.clock_mhz)
+    bar = tqdm(total=len(frames), desc=f"stream {args.backend} K={args.k}", unit="frame", disable=args.quiet or None)
+
+    def step(fr):
+        bar.set_postfix(passes=fr.passes, stopped=fr.stopped)
+        bar.update()
+
+    try:
+        res_list = mapping.stream(stream.frame_clouds(frames, cam, args.n, args.max_depth), s, step)
+    except RuntimeError as exc:  # the co-simulation failed or a pass differs from the model
+        bar.close()
+        outputs.note(str(exc))
+        return 1
+    bar.close()
+    report = mapping.stream_report(res_list, s, str(args.depth))
+    outputs.write_stream(res_list, report, maps, report_path, plot_path)
+    if not args.quiet:
+        outputs.print_stream(report)
     return 0
 
 
@@ -233,8 +276,10 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--clock-mhz", type=_positive_float, default=250.0,
                    help="clock for the fps estimate (--backend rtl)")
     f.add_argument("--preset", default=None, help="fixed-point preset exp2..exp6 (default exp5)")
-    f.add_argument("--tol", type=_positive_float, default=None,
-                   help="stop EM when mean log-likelihood changes < TOL")
+    f.add_argument("--tol", type=_positive_float, nargs="?", const=-1.0, default=None,
+                   help="stop early: K-means when its means repeat, EM when a pass's parameter change is below "
+                        "TOL (without a value: pymodel.core.converge.DEFAULT_TOL; docs/numerics.md section 11); "
+                        "--km-iters and --em-iters become maxima")
     f.add_argument("--var-floor", type=_positive_float, default=None, metavar="M2",
                    help="a variance floor of UpdateParam in m^2, on top of reg_covar (1e-6, added) and, for "
                         "fixed, the grid's own floor (docs/numerics.md section 8); float and fixed backends")
@@ -323,6 +368,32 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--n", type=_positive_int, default=30_000)
     v.add_argument("--k", type=_positive_int, default=64)
     v.set_defaults(func=cmd_navigate)
+
+    m = sub.add_parser("stream", parents=[sched],
+                       help="one map per depth frame of a sequence, each frame warm-started from the last")
+    m.add_argument("depth", help="folder of depth PNGs (name order) or a TUM associations/depth list file")
+    m.add_argument("--camera", required=True, help="intrinsics file (TUM camera.txt format)")
+    m.add_argument("--k", type=_positive_int, required=True, help="number of components (1..128)")
+    m.add_argument("--n", type=_positive_int, default=None, help="voxel-filter every frame to about N points")
+    m.add_argument("--backend", choices=["float", "fixed", "rtl"], default="fixed")
+    m.add_argument("--preset", default=None, help="fixed-point preset exp2..exp6 (default exp5)")
+    m.add_argument("--tol", type=_positive_float, default=None,
+                   help="EM stops when a pass's parameter change is below TOL (default "
+                        "pymodel.core.converge.DEFAULT_TOL; docs/numerics.md section 11); --km-iters and "
+                        "--em-iters are the maxima")
+    m.add_argument("--cold-every", type=_count, default=0, metavar="M",
+                   help="a cold start (K-means, then EM) every M frames (default 0: the first frame only)")
+    m.add_argument("--max-depth", type=_positive_float, default=None, metavar="M", help="drop pixels beyond M metres")
+    m.add_argument("--sim", choices=["verilator", "icarus"], default="verilator")
+    m.add_argument("--k-max", type=_positive_int, default=None, help="K_MAX of the RTL build (--backend rtl)")
+    m.add_argument("--rtl-frames", type=_positive_int, default=None,
+                   help="--backend rtl: only the first R frames on the RTL, the rest on the bit-exact model")
+    m.add_argument("--clock-mhz", type=_positive_float, default=250.0, help="clock for the fps figures")
+    m.add_argument("--out-dir", required=True, help="folder for the maps (<frame>.gmm), the report and the plot")
+    m.add_argument("--report", help="JSON report (default OUT_DIR/stream.json)")
+    m.add_argument("--plot", help="PNG of passes and log-likelihood per frame (default OUT_DIR/stream.png)")
+    m.add_argument("--quiet", action="store_true")
+    m.set_defaults(func=cmd_stream)
 
     p = sub.add_parser("fps", parents=[sched, seed],
                        help="Table III: ms per pass and fps from the co-simulation's cycle counts")

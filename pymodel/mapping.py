@@ -90,7 +90,7 @@ class FitSettings:
         if self.km_iters + self.em_iters == 0:
             raise InputError("nothing to do: --km-iters and --em-iters are both 0")
         if self.tol is not None and not (self.tol > 0 and np.isfinite(self.tol)):
-            raise InputError(f"--tol must be a positive change of the mean log-likelihood (nats), got {self.tol}")
+            raise InputError(f"--tol must be a positive parameter change (docs/numerics.md section 11), got {self.tol}")
         if not (self.clock_mhz > 0 and np.isfinite(self.clock_mhz)):
             raise InputError(f"--clock-mhz must be a positive frequency, got {self.clock_mhz}")
         if self.var_floor is not None:
@@ -178,3 +178,51 @@ def fit_with_report(points: np.ndarray, s: FitSettings, source: str, progress=No
     t0 = time.perf_counter()
     res = fit(points, s, progress)
     return res, report(res, points, s, source, time.perf_counter() - t0)
+
+
+def stream(clouds, s, progress=None):
+    """`game stream`'s maps: pymodel.apps.stream.run with every frame's settings checked (InputError)
+    and, for --backend rtl, the frames on the RTL co-simulated (pymodel.hw.cosim; every pass checked
+    bit-exact)."""
+    from .apps import stream as st
+
+    def fit_settings(n_points: int, warm: bool) -> FitSettings:
+        f = FitSettings(k=s.k, backend=s.backend, preset=s.preset, km_iters=0 if warm else s.km_iters,
+                        em_iters=s.em_iters, tol=st.frame_tol(s), sim=s.sim, k_max=s.k_max, clock_mhz=s.clock_mhz)
+        f.validate(n_points)
+        return f
+
+    def checked(gen):
+        for name, pts in gen:
+            try:
+                fit_settings(pts.shape[0], warm=False)
+            except InputError as exc:
+                raise InputError(f"frame {name}: {exc}") from None
+            yield name, pts
+
+    def rtl_fit(pts, _s, start):
+        from .hw import cosim
+
+        f = fit_settings(pts.shape[0], warm=start is not None)
+        return cosim.fit(pts, f.k, f.preset, f.km_iters, f.em_iters, tol=f.tol, sim=f.sim, k_max=f.k_max,
+                         track_ll=False, start=start)
+
+    return st.run(checked(clouds), s, progress, rtl_fit)
+
+
+def stream_report(frames, s, source: str) -> dict:
+    """`game stream`'s JSON report: the settings, per frame (passes, cycles on the RTL,
+    log-likelihood, dropped, re-seeded, why it stopped) and the summary; with RTL frames the frame
+    rate from their cycles (pymodel.hw.cosim.stream_rate)."""
+    from .apps import stream as st
+
+    recs = [f.record() for f in frames]
+    out = {"backend": s.backend, "preset": "exp1" if s.backend == "float" else spec.preset(s.preset).name,
+           "input": source, "k": s.k, "n_target": s.n, "tol": st.frame_tol(s), "km_iters": s.km_iters,
+           "em_iters": s.em_iters, "cold_every": s.cold_every, "max_depth_m": s.max_depth,
+           "summary": st.summary(frames), "frames": recs, "fps": None}
+    if s.backend == "rtl":
+        from .hw import cosim
+
+        out["fps"] = cosim.stream_rate(recs, s.k, s.clock_mhz)
+    return out

@@ -78,6 +78,41 @@ def print_rtl(r: dict) -> None:
           f"{f['ps_ns_per_point']:g} ns per point, docs/cosim.md)")
 
 
+# ------------------------------------------------------------------ game stream
+def write_stream(frames, report: dict, maps, report_path, plot_path) -> list[str]:
+    """One map per frame, the report and the plot, all or none."""
+    from .apps import stream
+
+    with io.Outputs([*maps, report_path, plot_path]) as batch:
+        for target, fr in zip(maps, frames, strict=True):
+            batch.text(target, io.gmm_text(fr.params))
+        batch.text(report_path, io.json_text(report))
+        title = (f"{report['input']}: {report['backend']} {report['preset']}, K={report['k']}, "
+                 f"{len(frames)} frames, tol {report['tol']:g}")
+        batch.file(plot_path, lambda tmp: stream.plot(tmp, frames, title))
+        return batch.commit()
+
+
+def print_stream(report: dict) -> None:
+    sm = report["summary"]
+    warm = "" if sm["passes_mean_warm"] is None else (f", warm frames {sm['passes_mean_warm']:.2f} "
+                                                        f"(max {sm['passes_max_warm']})")
+    print(f"{report['backend']}/{report['preset']}: {sm['frames']} frames, K={report['k']}: passes per frame "
+          f"{sm['passes_mean']:.2f}{warm}; stopped {sm['stopped']}; re-seeded {sm['reseeded_total']}; "
+          f"mean loglik {sm['loglik_mean']:.4f}")
+    if report["backend"] == "rtl":
+        print(f"  bit-exact vs pymodel.core.fixed: {sm['rtl_frames']} frame(s) on the RTL, "
+              f"{sm['mismatches']} mismatches")
+    f = report["fps"]
+    if f:
+        for what in ("all", "warm"):
+            r = f[what]
+            if r:
+                print(f"  {what} frames: {r['ip_fps']:.1f} fps for the IP alone at {f['clock_mhz']:g} MHz, "
+                      f"{r['system_fps']:.1f} fps with the PS model ({f['cycles_rule']})")
+    print(f"wrote {len(report['frames'])} maps, the report and the plot")
+
+
 # ------------------------------------------------------------------ experiments and records
 def write_study(out_dir: str | Path, study) -> None:
     """An experiment's markdown (printed and <stem>.md), JSON record and figure, in ``out_dir``."""

@@ -17,18 +17,22 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..core import fitting
-from . import register
+from . import register, stream
 from .io import depth_to_cloud, read_tum_camera, voxel_downsample_to
 from .study import Study
 
 GT_MAX_DT = 0.02
 
-# (label, preset, init): Fig. 4 (a) random vs K-means initialisation (float), (b) float vs Exp3 vs Exp5
+# (label, preset, init): Fig. 4 (a) random vs K-means initialisation (float), (b) float vs Exp3 vs Exp5;
+# and the stream (pymodel.apps.stream: frame 0 cold, every later frame's EM from the previous map,
+# stopped by pymodel.core.converge)
 CONFIGS = {
     "float-kmeans": ("exp1", "interval"),
     "float-random": ("exp1", "random"),
     "exp3-kmeans": ("exp3", "interval"),
     "exp5-kmeans": ("exp5", "interval"),
+    "float-stream": ("exp1", "stream"),
+    "exp5-stream": ("exp5", "stream"),
 }
 
 
@@ -83,6 +87,7 @@ class Run:
     rel_rot_deg: list[float] = field(default_factory=list)
     abs_trans_mm: list[float] = field(default_factory=list)
     est_xyz: list[list[float]] = field(default_factory=list)
+    passes: list[int] = field(default_factory=list)  # per frame
 
 
 def run(root: Path, n_points: int = 30_000, k: int = 128, max_frames: int | None = None, configs=None,
@@ -98,12 +103,20 @@ def run(root: Path, n_points: int = 30_000, k: int = 128, max_frames: int | None
     bar = tqdm(total=len(configs) * len(frames), desc="odometry", unit="map", disable=not progress or None)
     for label in configs:
         preset_name, init = CONFIGS[label]
-        maps = []
-        for c in clouds:
-            maps.append(fitting.fit_map(c, k, preset_name, km_iters if init == "interval" else 0,
-                                            em_iters, init=init, seed=seed))
-            bar.update()
         r = Run(label)
+        if init == "stream":
+            s = stream.StreamSettings(k=k, backend="float" if preset_name == "exp1" else "fixed", preset=preset_name,
+                                      km_iters=km_iters, em_iters=em_iters)
+            frames = stream.run([(str(i), c) for i, c in enumerate(clouds)], s, progress=lambda _f: bar.update())
+            maps = [f.params for f in frames]
+            r.passes = [f.passes for f in frames]
+        else:
+            maps = []
+            for c in clouds:
+                maps.append(fitting.fit_map(c, k, preset_name, km_iters if init == "interval" else 0,
+                                            em_iters, init=init, seed=seed))
+                bar.update()
+            r.passes = [(km_iters if init == "interval" else 0) + em_iters] * len(clouds)
         P = gt[0].copy()
         r.est_xyz.append(P[:3, 3].tolist())
         for i in range(1, len(maps)):
@@ -121,17 +134,18 @@ def run(root: Path, n_points: int = 30_000, k: int = 128, max_frames: int | None
 
 def markdown(runs: dict, title: str) -> str:
     rows = [f"**{title}**", "",
-            "| configuration | RPE translation mean (mm) | median | RPE rotation mean (deg) | median |"
-            " final position error (mm) |",
-            "|---|---:|---:|---:|---:|---:|"]
+            "| configuration | passes per frame (mean) | RPE translation mean (mm) | median | RPE rotation mean (deg) "
+            "| median | final position error (mm) |",
+            "|---|---:|---:|---:|---:|---:|---:|"]
     for lab, r in runs.items():
-        rows.append(f"| {lab} | {np.mean(r.rel_trans_mm):.2f} | {np.median(r.rel_trans_mm):.2f} | "
-                    f"{np.mean(r.rel_rot_deg):.3f} | {np.median(r.rel_rot_deg):.3f} | {r.abs_trans_mm[-1]:.2f} |")
+        rows.append(f"| {lab} | {np.mean(r.passes):.2f} | {np.mean(r.rel_trans_mm):.2f} | "
+                    f"{np.median(r.rel_trans_mm):.2f} | {np.mean(r.rel_rot_deg):.3f} | "
+                    f"{np.median(r.rel_rot_deg):.3f} | {r.abs_trans_mm[-1]:.2f} |")
     return "\n".join(rows)
 
 
 COLOURS = {"float-kmeans": "tab:blue", "float-random": "tab:orange", "exp3-kmeans": "tab:red",
-           "exp5-kmeans": "tab:green"}
+           "exp5-kmeans": "tab:green", "float-stream": "tab:purple", "exp5-stream": "tab:olive"}
 
 
 def plot(path, runs: dict, gt_xyz, title: str) -> None:
@@ -145,7 +159,8 @@ def plot(path, runs: dict, gt_xyz, title: str) -> None:
     g = np.array(gt_xyz)
     fig, axes = plt.subplots(1, 3, figsize=(16, 5))
     panels = (("(a) initialisation", ["float-kmeans", "float-random"]),
-              ("(b) quantisation", ["float-kmeans", "exp3-kmeans", "exp5-kmeans"]))
+              ("(b) quantisation and streaming", ["float-kmeans", "exp3-kmeans", "exp5-kmeans", "float-stream",
+                                                  "exp5-stream"]))
     for lab, r in runs.items():
         axes[2].plot(range(1, len(r.rel_trans_mm) + 1), r.rel_trans_mm, ".-", label=lab, color=COLOURS[lab])
     axes[2].set_title("relative translation error per frame")

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import float_ref
+from .converge import Schedule
 from .ip import CHUNK, FixedParams, Stats, a_frac, amp_products, amplitude, phi_lut, rshift_round, run_pass
 from .quant import Grid, choose_fl, code_range, crowded_share, round_half_up
 from .spec import Preset, preset
@@ -181,6 +182,7 @@ def fit(
     grid: Grid | None = None,
     a_rule: str = "smallest",
     floor_rule: str = FLOOR_RULE,
+    start: Params | None = None,
 ) -> FixedFit:
     """Algorithm 3 on the integer model, with the PS steps in float64.
 
@@ -195,6 +197,9 @@ def fit(
     a Preset (spec.preset_variant, for the same studies); ``a_rule``: see :func:`quantize_params`;
     ``floor_rule``: the grid's variance floor, "cell12" (the spec's: one cell's quantisation noise,
     1/12 unit^2), "rstd" (RStd's largest code, sigma_min^2) or "none" (reg_covar only), see :data:`FLOOR_RULES`.
+    ``tol``: stop early (pymodel.core.converge; the iteration counts become maxima). ``start``: a map
+    in metres to begin from (a warm start: the previous frame's map, with ``km_iters`` = 0) instead
+    of ``init``; its components of weight 0 stay empty.
     """
     pr = preset_name if isinstance(preset_name, Preset) else preset(preset_name)
     if pr.is_float:
@@ -210,25 +215,40 @@ def fit(
         raise ValueError(f"floor_rule must be one of {tuple(FLOOR_RULES)}, not {floor_rule!r}")
     floor_grid = np.maximum(FLOOR_RULES[floor_rule](pr), 0.0 if var_floor is None else var_floor / lsb2)
     ks = grid.km_shift
-    p = float_ref.initial_params(z.astype(np.float64), k, init, seed, km_iters)
-    hw = km_fixed_params(pr, p.mu, ks) if km_iters else quantize_params(pr, p, g_rule=g_rule, km_shift=ks,
-                                                                         a_rule=a_rule)
+    if start is None:
+        p = float_ref.initial_params(z.astype(np.float64), k, init, seed, km_iters)
+    else:
+        if start.k != k:
+            raise ValueError(f"start has {start.k} components, not K = {k}")
+        p = Params(pi=start.pi.copy(), mu=grid.to_grid(start.mu), var=start.var / lsb2)
+    sched = Schedule(km_iters, em_iters, tol)
+    first = sched.next_alg
+    hw = km_fixed_params(pr, p.mu, ks) if first == "km" else quantize_params(pr, p, p.pi <= 0, g_rule, ks, a_rule)
     res = FixedFit(params=p, grid=grid)
     res.extra["z_saturated"] = grid.saturated(x)
 
-    for i, alg in enumerate(["km"] * km_iters + ["em"] * em_iters):
+    for alg in sched:
         st = pass_fn(z, hw, alg) if pass_fn else run_pass(pr, z, hw, alg, chunk)
+        prev = p
         p, empty = stats_to_params(pr, st, p, reg_grid, floor_grid)
+        sched.after(alg, prev, p)
         if keep_stats:
             res.stats.append(st)
             res.params_hw.append(hw)
         ll = float_ref.loglik(x, to_metres(grid, p)) if track_ll else float("nan")
-        res.record(alg, ll, empty, st.dropped, progress)
-        if res.converged(tol):
+        res.record(alg, ll, empty, st.dropped, progress, sched.change)
+        nxt = sched.next_alg
+        if nxt is None:
             break
         # the next pass: means only while K-means goes on, the full parameters for EM (Alg. 3)
-        hw = km_fixed_params(pr, p.mu, ks) if i + 1 < km_iters else quantize_params(pr, p, empty, g_rule, ks, a_rule)
+        hw_next = km_fixed_params(pr, p.mu, ks) if nxt == "km" else quantize_params(pr, p, empty, g_rule, ks, a_rule)
+        if nxt == alg and hw_next.same_as(hw):
+            sched.repeated()
+            if sched.next_alg == "em" and alg == "km":  # K-means settled: the first EM block
+                hw_next = quantize_params(pr, p, empty, g_rule, ks, a_rule)
+        hw = hw_next
     res.params = to_metres(grid, p)
+    res.stop = sched.summary()
     res.extra["var_floor_m2"] = [float(v) for v in floor_grid * lsb2]
     res.extra["grid_health"], res.extra["warnings"] = grid_health(z, k, res.dropped[-1] if res.dropped else 0)
     return res

@@ -133,21 +133,20 @@ class FitResult:
     loglik: list[float] = field(default_factory=list)  # mean LL of the parameters after each pass
     empty: list[int] = field(default_factory=list)  # empty components after each pass
     dropped: list[int] = field(default_factory=list)  # points that contributed nothing (fixed only)
+    change: list[float] = field(default_factory=list)  # EM: the pass's parameter change (converge.py); K-means: nan
+    stop: dict = field(default_factory=dict)  # passes run and why they ended (converge.Schedule.summary)
     extra: dict = field(default_factory=dict)
 
-    def record(self, alg: str, ll: float, empty: np.ndarray, dropped: int, progress=None) -> None:
+    def record(self, alg: str, ll: float, empty: np.ndarray, dropped: int, progress=None,
+               change: float = float("nan")) -> None:
         """Book-keeping after one pass."""
         self.algs.append(alg)
         self.loglik.append(ll)
         self.empty.append(int(np.sum(empty)))
         self.dropped.append(int(dropped))
+        self.change.append(float(change))
         if progress:
             progress()
-
-    def converged(self, tol: float | None) -> bool:
-        """True when the last two passes were EM and the log-likelihood moved by less than tol."""
-        return (tol is not None and len(self.loglik) >= 2 and self.algs[-2:] == ["em", "em"]
-                and abs(self.loglik[-1] - self.loglik[-2]) < tol)
 
 
 def fit(
@@ -163,21 +162,31 @@ def fit(
     seed: int = 0,
     progress=None,
     floor=0.0,
+    start: Params | None = None,
 ) -> FitResult:
-    """Algorithm 3. ``tol``: stop EM when the mean log-likelihood changes by less than tol.
+    """Algorithm 3. ``tol``: stop early (pymodel.core.converge: K-means when its means repeat, EM
+    when the parameter change of a pass is below tol); the iteration counts are then maxima.
     ``init``/``seed``: see :func:`initial_params`. ``floor``: a variance floor (scalar or per axis,
-    m^2) above ``reg``, e.g. a fixed-point grid's resolution (pymodel.core.fixed.yardstick_floor_m)."""
+    m^2) above ``reg``, e.g. a fixed-point grid's resolution (pymodel.core.fixed.yardstick_floor_m).
+    ``start``: begin from these parameters (a warm start, e.g. the previous frame's map) instead of
+    ``init``; components with weight 0 in it stay empty."""
+    from .converge import Schedule
+
     x = np.asarray(points, np.float64)
-    p = initial_params(x, k, init, seed, km_iters)
+    p = initial_params(x, k, init, seed, km_iters) if start is None else start.copy()
     res = FitResult(params=p)
-    for alg in ["km"] * km_iters + ["em"] * em_iters:
+    sched = Schedule(km_iters, em_iters, tol)
+    for alg in sched:
         if alg == "km":
             eta, rho, tau = km_stats(x, p.mu, chunk)
         else:
             eta, rho, tau, _ = em_stats(x, p, chunk)
+        prev = p
         p, empty = update_params(eta, rho, tau, p, unit=1.0, reg=reg, floor=floor)
-        res.record(alg, loglik(x, p, chunk) if track_ll else float("nan"), empty, 0, progress)
-        if res.converged(tol):
-            break
+        sched.after(alg, prev, p)
+        res.record(alg, loglik(x, p, chunk) if track_ll else float("nan"), empty, 0, progress, sched.change)
+        if alg == "km" and np.array_equal(p.mu, prev.mu):
+            sched.repeated()
     res.params = p
+    res.stop = sched.summary()
     return res

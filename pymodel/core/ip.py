@@ -54,6 +54,12 @@ class FixedParams:
     def k(self) -> int:
         return int(self.w.shape[0])
 
+    def same_as(self, other: "FixedParams") -> bool:
+        """The same block and settings: a pass on either gives the same statistics."""
+        return (np.array_equal(self.mu, other.mu) and np.array_equal(self.rstd, other.rstd)
+                and np.array_equal(self.w, other.w) and self.g_frac == other.g_frac
+                and self.a_shift == other.a_shift and tuple(self.km_shift) == tuple(other.km_shift))
+
 
 @dataclass
 class Stats:

@@ -43,6 +43,9 @@ PS_US = {
     "registers": 2.0,      # ~10 AXI-Lite accesses at ~200 ns
 }
 PS_US_PER_PASS = sum(PS_US.values())
+# with the convergence stop (pymodel.core.converge), per pass on top: the parameter change, a division
+# and a logarithm per axis and component, ~25 ns per component at K = 128
+PS_US_CONVERGE = 3.0
 # once per frame: Eq. 10 grid and quantisation of N points (NEON, ~10 ns per point)
 PS_NS_PER_POINT = 10.0
 CLOCK_MHZ = 250.0
@@ -88,6 +91,37 @@ def frame_time(cycles: list[int], n: int, clock_mhz: float = CLOCK_MHZ, ps_us_pe
         "ps_model_ms": ps_ms, "system_ms": ip_ms + ps_ms, "system_fps": 1e3 / (ip_ms + ps_ms) if ip_ms else None,
         "ps_us_per_pass": ps_us_per_pass, "ps_ns_per_point": ps_ns_per_point,
     }
+
+
+def stream_rate(frames: list[dict], k: int, clock_mhz: float = CLOCK_MHZ) -> dict | None:
+    """Frame rate of a stream (pymodel.apps.stream records: ``n_points``, ``passes``, ``cycles``,
+    ``cold``) from its cycles: the frames run on the RTL give theirs; every other frame's pass is
+    N + 9 K + c cycles, c the largest pass overhead measured on those frames (the passes of one
+    build differ only in N). The PS model adds :data:`PS_US_CONVERGE` per pass. None without a frame
+    on the RTL (nothing measured to build on)."""
+    measured = [f for f in frames if f["cycles"]]
+    if not measured:
+        return None
+    offsets = sorted({int(c) - f["n_points"] - 9 * k for f in measured for c in f["cycles"]})
+    c = offsets[-1]
+    rows = []
+    for f in frames:
+        cyc = list(f["cycles"]) or [f["n_points"] + 9 * k + c] * f["passes"]
+        rows.append(frame_time(cyc, f["n_points"], clock_mhz, PS_US_PER_PASS + PS_US_CONVERGE))
+
+    def rate(sel):
+        if not sel:
+            return None
+        ip = sum(r["ip_ms"] for r in sel)
+        sys_ms = sum(r["system_ms"] for r in sel)
+        return {"frames": len(sel), "ip_fps": 1e3 * len(sel) / ip, "system_fps": 1e3 * len(sel) / sys_ms,
+                "ip_ms_mean": ip / len(sel), "system_ms_mean": sys_ms / len(sel),
+                "passes_mean": float(np.mean([r["passes"] for r in sel]))}
+
+    warm = [r for r, f in zip(rows, frames, strict=True) if not f["cold"]]
+    return {"clock_mhz": clock_mhz, "pass_overhead_cycles": offsets, "frames_measured": len(measured),
+            "cycles_rule": f"measured on {len(measured)} RTL frame(s); the others N + 9K + {c} per pass",
+            "all": rate(rows), "warm": rate(warm), "per_frame": rows}
 
 
 def _follow(path: Path, progress, stop: threading.Event) -> None:
@@ -157,11 +191,12 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
         tol: float | None = None, init: str = "interval", seed: int = 0, g_rule: str = "sigma1",
         sim: str = "verilator", k_max: int | None = None, data_width: int = DATA_WIDTH, check: bool = True,
         track_ll: bool = True, progress=None, work_dir: str | Path | None = None,
-        corrupt_pass: int | None = None) -> RtlFit:
+        corrupt_pass: int | None = None, start=None) -> RtlFit:
     """Algorithm 3 with every pass on the RTL. Raises RuntimeError if the simulation fails or a pass
     differs from the bit-exact model (the message names the pass, component and field; the check
     runs in this process while the simulator runs, see :class:`PassChecker`).
-    ``corrupt_pass`` (tests of the checker only) flips one statistic the PS read back in that pass."""
+    ``corrupt_pass`` (tests of the checker only) flips one statistic the PS read back in that pass.
+    ``start``: a warm start's map in metres (pymodel.core.fixed.fit's ``start``)."""
     pr = spec.preset(preset_name)
     if pr.is_float:
         raise ValueError("the float preset has no RTL")
@@ -173,7 +208,7 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
         job = JobDir(tmp)
         job.write_job({"k": k, "preset": pr.name, "km_iters": km_iters, "em_iters": em_iters, "tol": tol,
                        "init": init, "seed": seed, "g_rule": g_rule, "check": check, "track_ll": track_ll,
-                       "corrupt_pass": corrupt_pass}, x)
+                       "corrupt_pass": corrupt_pass}, x, start)
         stop = threading.Event()
         follower = None
         if progress:
@@ -214,6 +249,7 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
         out, params = job.read_result()
     res = RtlFit(params=params, grid=Grid.from_dict(out["grid"]))
     res.algs, res.loglik, res.empty, res.dropped = out["algs"], out["loglik"], out["empty"], out["dropped"]
+    res.change, res.stop = out["change"], out["stop"]
     res.extra.update(out["extra"])
     out["checked"] = check
     out["mismatches"] = checker.mismatches

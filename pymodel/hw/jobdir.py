@@ -3,6 +3,7 @@ PS program in the simulator (tb/kmem_top/frame.py) exchange, and how each file i
 
     job.json        host -> PS   the frame's settings (K, preset, schedule, check, ...)
     points.npy      host -> PS   the cloud in metres (N, 3)
+    start.npz       host -> PS   a warm start's map in metres (pi, mu, var), when the frame has one
     z.npy           PS -> host   the quantised points, once per frame (for the check)
     passes/NNNN.npz PS -> host   one pass: the parameter codes and settings it ran with, its statistics
     abort.txt       host -> PS   the host's check found a mismatch: the next pass stops the frame
@@ -25,8 +26,9 @@ import numpy as np
 from ..core import ip
 from ..core.update import Params
 
-JOB, POINTS, Z, PASSES, ABORT, PROGRESS, ERROR, RESULT, MAP = (
-    "job.json", "points.npy", "z.npy", "passes", "abort.txt", "progress.txt", "error.txt", "result.json", "map.npz")
+JOB, POINTS, START, Z, PASSES, ABORT, PROGRESS, ERROR, RESULT, MAP = (
+    "job.json", "points.npy", "start.npz", "z.npy", "passes", "abort.txt", "progress.txt", "error.txt", "result.json",
+    "map.npz")
 ENV = "GAME_JOB"  # the environment variable that gives the PS program its job folder
 
 
@@ -37,12 +39,21 @@ class JobDir:
         self.root = Path(root)
 
     # -------------------------------------------------------------- host -> PS
-    def write_job(self, settings: dict, points_m: np.ndarray) -> None:
+    def write_job(self, settings: dict, points_m: np.ndarray, start: Params | None = None) -> None:
         np.save(self.root / POINTS, np.asarray(points_m, np.float64))
+        if start is not None:
+            np.savez(self.root / START, pi=start.pi, mu=start.mu, var=start.var)
         (self.root / JOB).write_text(json.dumps(settings))
 
     def read_job(self) -> tuple[dict, np.ndarray]:
         return json.loads((self.root / JOB).read_text()), np.load(self.root / POINTS)
+
+    def read_start(self) -> Params | None:
+        f = self.root / START
+        if not f.exists():
+            return None
+        m = np.load(f)
+        return Params(pi=m["pi"], mu=m["mu"], var=m["var"])
 
     def abort(self, why: str) -> None:
         (self.root / ABORT).write_text(why)

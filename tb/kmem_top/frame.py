@@ -1,7 +1,7 @@
 """Whole frames on the RTL: the Python PS (tb/kmem_ps.py) runs Algorithm 3 on kmem_top.
 
 The schedule and every PS step are pymodel.core.fixed.fit's (grid, quantisation, equal-interval
-initial means, UpdateParam, the per-pass G_SHIFT, the convergence stop); only the pass itself is
+initial means or a warm start, UpdateParam, the per-pass G_SHIFT, the convergence stop); only the pass itself is
 the hardware's: points written to DDR once, then per pass the parameter block, the registers,
 START, the interrupt, CYCLES and the statistics block. Driven by pymodel.hw.cosim through a job folder
 (pymodel.hw.jobdir: the settings and the points in, the record and the map out, one line per pass).
@@ -79,7 +79,7 @@ async def run_frame(dut):
         res = await bridge(fixed.fit)(pts, k, pr.name, int(settings["km_iters"]), int(settings["em_iters"]),
                                       tol=settings["tol"], init=settings["init"], seed=int(settings["seed"]),
                                       g_rule=settings["g_rule"], track_ll=bool(settings["track_ll"]),
-                                      pass_fn=resume(hwp.run))
+                                      pass_fn=resume(hwp.run), start=job.read_start())
     except Exception as e:
         job.write_error(f"{type(e).__name__}: {e}")
         raise
@@ -92,6 +92,7 @@ async def run_frame(dut):
     out = {
         "n": n, "k": k, "preset": pr.name, "k_max": ps.k_max, "data_width": ps.beat * 8,
         "algs": res.algs, "loglik": res.loglik, "empty": res.empty, "dropped": res.dropped,
+        "change": res.change, "stop": res.stop,
         "cycles": hwp.cycles,
         "grid": res.grid.as_dict(), "extra": res.extra,
         "wall_s": {"frame": wall, "hw_passes": hwp.t_hw, "ps_other": wall - hwp.t_hw,
