@@ -119,7 +119,7 @@ def cmd_stream(args) -> int:
     s = stream.StreamSettings(k=args.k, n=args.n, backend=args.backend, preset=args.preset, tol=args.tol,
                               km_iters=args.km_iters, em_iters=args.em_iters, cold_every=args.cold_every,
                               max_depth=args.max_depth, sim=args.sim, k_max=args.k_max, rtl_frames=args.rtl_frames,
-                              clock_mhz=args.clock_mhz)
+                              clock_mhz=args.clock_mhz, compare_cold=args.compare_cold)
     bar = tqdm(total=len(frames), desc=f"stream {args.backend} K={args.k}", unit="frame", disable=args.quiet or None)
 
     def step(fr):
@@ -145,13 +145,41 @@ def cmd_fps(args) -> int:
     from .hw import cosim
 
     outputs.preflight(args.out)
+    if args.stream:
+        args.ks = args.ks or [128]
+        return _fps_stream(args)
     pts = scenes.load_scene(args.scene, n_target=args.n, seed=args.seed)
-    t = cosim.table3(pts, args.ks, args.preset, args.sim, args.k_max, args.clock_mhz, args.km_iters, args.em_iters)
+    t = cosim.table3(pts, args.ks or [32, 64, 128], args.preset, args.sim, args.k_max, args.clock_mhz,
+                     args.km_iters, args.em_iters)
     for n in t["notes"]:
         outputs.note(f"fps: note: {n}")
     outputs.line(t["table"])
     outputs.write_json(args.out, t)
     return 0
+
+
+def _fps_stream(args) -> int:
+    """`game fps --stream`: the streaming rate on the TUM fr3 sequence from its cycles."""
+    from tqdm import tqdm
+
+    from . import mapping
+    from .apps import io, scenes, stream
+
+    tum = _shared_data("game fps --stream", scenes.TUM_FR3, "associations.txt")
+    frames = stream.list_frames(tum / "associations.txt")
+    cam = io.read_tum_camera(tum / "camera.txt")
+    rows = []
+    for k in args.ks:
+        s = stream.StreamSettings(k=k, n=args.n, backend="rtl", preset=args.preset, km_iters=args.km_iters,
+                                  em_iters=args.em_iters, sim=args.sim, k_max=args.k_max,
+                                  rtl_frames=args.rtl_frames, clock_mhz=args.clock_mhz)
+        with tqdm(total=len(frames), desc=f"stream K={k} N~{args.n}", unit="frame") as bar:
+            res = mapping.stream(stream.frame_clouds(frames, cam, args.n), s, lambda _f: bar.update())
+        rows.append(mapping.stream_report(res, s, f"{scenes.TUM_FR3}/associations.txt"))
+    t = mapping.stream_fps_table(rows)
+    outputs.line(t["table"])
+    outputs.write_json(args.out, t)
+    return 1 if any(r["summary"]["mismatches"] for r in rows) else 0
 
 
 def cmd_spec(args) -> int:
@@ -177,9 +205,10 @@ def cmd_calibrate(args) -> int:
 
     outputs.preflight(args.out)
     pts = scenes.load_scene(args.scene, n_target=args.n, seed=args.seed, max_depth=args.max_depth)
-    kind = next((k for k in ("rules", "grid", "floor", "rstd", "far") if getattr(args, k)), "g_frac")
+    kind = next((k for k in ("rules", "grid", "floor", "rstd", "far", "stop") if getattr(args, k)), "g_frac")
     rows = []
-    for text, rec in calibrate.run(kind, pts, args.k, [args.preset] if args.preset else spec.fixed_preset_names(),
+    default = ["exp1", "exp5"] if kind == "stop" else spec.fixed_preset_names()
+    for text, rec in calibrate.run(kind, pts, args.k, [args.preset] if args.preset else default,
                                    args.scene, em_iters=args.em_iters, f_rstd=args.f_rstd):
         outputs.line(text)
         rows.append(rec)
@@ -278,7 +307,7 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--preset", default=None, help="fixed-point preset exp2..exp6 (default exp5)")
     f.add_argument("--tol", type=_positive_float, nargs="?", const=-1.0, default=None,
                    help="stop early: K-means when its means repeat, EM when a pass's parameter change is below "
-                        "TOL (without a value: pymodel.core.converge.DEFAULT_TOL; docs/numerics.md section 11); "
+                        "TOL (without a value: pymodel.core.converge.DEFAULT_TOL; docs/numerics.md section 13); "
                         "--km-iters and --em-iters become maxima")
     f.add_argument("--var-floor", type=_positive_float, default=None, metavar="M2",
                    help="a variance floor of UpdateParam in m^2, on top of reg_covar (1e-6, added) and, for "
@@ -325,6 +354,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="compare UpdateParam's variance floors (one cell's noise, RStd's, none) instead")
     cg.add_argument("--far", action="store_true",
                     help="compare the far-point rules (dropped as in the paper, nearest by L1 or L2 in sigma)")
+    cg.add_argument("--stop", action="store_true",
+                    help="the convergence stop: passes and final loglik against the full schedule per tolerance "
+                         "(default presets exp1, exp5)")
     cg.add_argument("--rstd", action="store_true",
                     help="compare RStd fractions (--f-rstd) with the A_SHIFT rule and a fixed A shift instead")
     c.add_argument("--f-rstd", type=_int_list, default=None,
@@ -378,9 +410,9 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--backend", choices=["float", "fixed", "rtl"], default="fixed")
     m.add_argument("--preset", default=None, help="fixed-point preset exp2..exp6 (default exp5)")
     m.add_argument("--tol", type=_positive_float, default=None,
-                   help="EM stops when a pass's parameter change is below TOL (default "
-                        "pymodel.core.converge.DEFAULT_TOL; docs/numerics.md section 11); --km-iters and "
-                        "--em-iters are the maxima")
+                   help="warm frames stop when a pass's parameter change is below TOL (default "
+                        "pymodel.core.converge.STREAM_TOL, 0.03; cold frames use the single-frame default 0.01; "
+                        "docs/numerics.md section 13); --km-iters and --em-iters are the maxima")
     m.add_argument("--cold-every", type=_count, default=0, metavar="M",
                    help="a cold start (K-means, then EM) every M frames (default 0: the first frame only)")
     m.add_argument("--max-depth", type=_positive_float, default=None, metavar="M", help="drop pixels beyond M metres")
@@ -389,6 +421,9 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--rtl-frames", type=_positive_int, default=None,
                    help="--backend rtl: only the first R frames on the RTL, the rest on the bit-exact model")
     m.add_argument("--clock-mhz", type=_positive_float, default=250.0, help="clock for the fps figures")
+    m.add_argument("--compare-cold", action="store_true",
+                   help="also map every frame with the full cold schedule (on the model) and report the difference "
+                        "in log-likelihood (slow: the evidence behind docs/results.md, not for deployment)")
     m.add_argument("--out-dir", required=True, help="folder for the maps (<frame>.gmm), the report and the plot")
     m.add_argument("--report", help="JSON report (default OUT_DIR/stream.json)")
     m.add_argument("--plot", help="PNG of passes and log-likelihood per frame (default OUT_DIR/stream.png)")
@@ -399,11 +434,15 @@ def build_parser() -> argparse.ArgumentParser:
                        help="Table III: ms per pass and fps from the co-simulation's cycle counts")
     p.add_argument("--scene", default="room")
     p.add_argument("--n", type=_positive_int, default=90_000)
-    p.add_argument("--ks", type=_int_list, default=[32, 64, 128])
+    p.add_argument("--ks", type=_int_list, default=None, help="K values (default 32,64,128; with --stream 128)")
     p.add_argument("--preset", default="exp5")
     p.add_argument("--sim", choices=["verilator", "icarus"], default="verilator")
     p.add_argument("--k-max", type=_positive_int, default=None)
     p.add_argument("--clock-mhz", type=_positive_float, default=250.0)
+    p.add_argument("--stream", action="store_true",
+                   help="the streaming rate instead (game stream on the TUM fr3 sequence, the first --rtl-frames "
+                        "frames on the RTL, the rest on the model)")
+    p.add_argument("--rtl-frames", type=_positive_int, default=3, help="--stream: frames co-simulated")
     p.add_argument("--out", default="out/fps.json")
     p.set_defaults(func=cmd_fps)
 

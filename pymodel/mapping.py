@@ -90,7 +90,7 @@ class FitSettings:
         if self.km_iters + self.em_iters == 0:
             raise InputError("nothing to do: --km-iters and --em-iters are both 0")
         if self.tol is not None and not (self.tol > 0 and np.isfinite(self.tol)):
-            raise InputError(f"--tol must be a positive parameter change (docs/numerics.md section 11), got {self.tol}")
+            raise InputError(f"--tol must be a positive parameter change (docs/numerics.md section 13), got {self.tol}")
         if not (self.clock_mhz > 0 and np.isfinite(self.clock_mhz)):
             raise InputError(f"--clock-mhz must be a positive frequency, got {self.clock_mhz}")
         if self.var_floor is not None:
@@ -188,7 +188,8 @@ def stream(clouds, s, progress=None):
 
     def fit_settings(n_points: int, warm: bool) -> FitSettings:
         f = FitSettings(k=s.k, backend=s.backend, preset=s.preset, km_iters=0 if warm else s.km_iters,
-                        em_iters=s.em_iters, tol=st.frame_tol(s), sim=s.sim, k_max=s.k_max, clock_mhz=s.clock_mhz)
+                        em_iters=s.em_iters, tol=st.frame_tol(s, warm), sim=s.sim, k_max=s.k_max,
+                        clock_mhz=s.clock_mhz)
         f.validate(n_points)
         return f
 
@@ -218,7 +219,8 @@ def stream_report(frames, s, source: str) -> dict:
 
     recs = [f.record() for f in frames]
     out = {"backend": s.backend, "preset": "exp1" if s.backend == "float" else spec.preset(s.preset).name,
-           "input": source, "k": s.k, "n_target": s.n, "tol": st.frame_tol(s), "km_iters": s.km_iters,
+           "input": source, "k": s.k, "n_target": s.n, "tol": st.frame_tol(s), "tol_cold": st.frame_tol(s, False),
+           "km_iters": s.km_iters,
            "em_iters": s.em_iters, "cold_every": s.cold_every, "max_depth_m": s.max_depth,
            "summary": st.summary(frames), "frames": recs, "fps": None}
     if s.backend == "rtl":
@@ -226,3 +228,28 @@ def stream_report(frames, s, source: str) -> dict:
 
         out["fps"] = cosim.stream_rate(recs, s.k, s.clock_mhz)
     return out
+
+
+def stream_fps_table(reports: list[dict]) -> dict:
+    """`game fps --stream`'s table from stream reports (backend rtl): passes, the bit-exact check and the
+    frame rates over all frames and over the warm ones, beside the cold 35-pass schedule at the same
+    cycles per pass."""
+    lines = ["| N (target) | K | frames | on the RTL (mismatches) | passes per frame: all / warm (max) "
+             "| IP fps: all / warm | system fps (PS model): all / warm | IP fps, cold schedule |",
+             "|---:|---:|---:|---|---|---|---|---:|"]
+    for r in reports:
+        sm, f = r["summary"], r["fps"]
+        c = f["pass_overhead_cycles"][-1]
+        n_mean = float(np.mean([fr["n_points"] for fr in r["frames"]]))
+        sched = r["km_iters"] + r["em_iters"]
+        cold_fps = f["clock_mhz"] * 1e6 / (sched * (n_mean + 9 * r["k"] + c))
+        w = f["warm"] or {"ip_fps": float("nan"), "system_fps": float("nan")}
+        lines.append(f"| {r['n_target']} | {r['k']} | {sm['frames']} | {sm['rtl_frames']} ({sm['mismatches']}) "
+                     f"| {sm['passes_mean']:.2f} / {sm['passes_mean_warm'] or float('nan'):.2f} "
+                     f"({sm['passes_max_warm']}) | {f['all']['ip_fps']:.0f} / {w['ip_fps']:.0f} "
+                     f"| {f['all']['system_fps']:.0f} / {w['system_fps']:.0f} | {cold_fps:.0f} |")
+    clock = reports[0]["fps"]["clock_mhz"] if reports else 250.0
+    lines += ["", f"At {clock:g} MHz; cycles: {reports[0]['fps']['cycles_rule'] if reports else ''}. "
+              f"The cold schedule: {reports[0]['km_iters'] if reports else 10} K-means + "
+              f"{reports[0]['em_iters'] if reports else 25} EM passes per frame at the same cycles per pass."]
+    return {"table": "\n".join(lines), "streams": reports}

@@ -214,7 +214,7 @@ def test_cli_stream_writes_maps_report_and_plot(tum_root, tmp_path):
         assert isinstance(f["passes"], int) and f["passes"] == f["km_passes"] + f["em_passes"]
         assert f["stopped"] in (converge.SCHEDULE, converge.CONVERGED, converge.REPEATED)
         assert np.isfinite(f["loglik"]) and f["cycles_total"] is None
-    assert rep["fps"] is None and rep["tol"] == converge.DEFAULT_TOL
+    assert rep["fps"] is None and rep["tol"] == converge.STREAM_TOL and rep["tol_cold"] == converge.DEFAULT_TOL
     assert sorted(p.name for p in out.glob("*.gmm")) == sorted(f["name"].replace(".png", ".gmm") for f in fr)
     assert (out / "stream.png").read_bytes()[:4] == b"\x89PNG"
 

@@ -15,6 +15,8 @@
    quantisation noise, none: :func:`study_floor`.
 6. Far points (every g rounded to 0; docs/numerics.md section 4): dropped as in the paper, or sent
    to the component nearest in sigma by the L1 (the spec's) or L2 distance: :func:`study_far`.
+7. The convergence stop's tolerance (docs/numerics.md section 13): passes and final log-likelihood
+   against the full schedule for several tolerances, and EM without K-means: :func:`study_stop`.
 """
 
 from __future__ import annotations
@@ -146,7 +148,48 @@ def study_floor(points_m: np.ndarray, k: int, preset_name: str, km_iters: int = 
     return out
 
 
-STUDIES = ("g_frac", "rules", "grid", "floor", "rstd", "far")
+STOP_TOLS = (0.003, 0.01, 0.03)
+LL_TOLS = (0.001, 0.003)  # nats per pass: the change of the float log-likelihood, the ideal IP signal
+
+
+def study_stop(points_m: np.ndarray, k: int, preset_name: str, km_iters: int = 10, em_iters: int = 25,
+               tols=STOP_TOLS) -> dict:
+    """The full schedule's final mean log-likelihood, then per tolerance the passes the stop runs and
+    its final log-likelihood minus the schedule's; and EM alone from the equal-interval means
+    (no K-means, up to km_iters + em_iters EM passes) with the default tolerance; and, from the full
+    run's per-pass float log-likelihood, where a stop on its change (below each of LL_TOLS nats per
+    pass, what an IP log-likelihood accumulator would give at best) would have ended. ``preset_name``
+    exp1 is the float reference."""
+    from ..core import converge
+
+    pr = preset(preset_name)
+
+    def fit(km, em, tol, track_ll=False):
+        if pr.is_float:
+            return float_ref.fit(points_m, k, km, em, tol=tol, track_ll=track_ll)
+        return fixed.fit(points_m, k, pr.name, km, em, tol=tol, track_ll=track_ll)
+
+    full = fit(km_iters, em_iters, None, track_ll=True)
+    ll_full = float_ref.loglik(points_m, full.params)
+    out = {"preset": pr.name, "k": k, "n_points": int(points_m.shape[0]), "schedule": [km_iters, em_iters],
+           "schedule_loglik": ll_full, "rows": []}
+    runs = [(km_iters, em_iters, t, "K-means + EM") for t in tols]
+    runs.append((0, km_iters + em_iters, converge.DEFAULT_TOL, "EM alone"))
+    for km, em, tol, what in runs:
+        res = fit(km, em, tol)
+        out["rows"].append({"tol": tol, "schedule": what, "passes": len(res.algs), "km_passes": res.algs.count("km"),
+                            "stopped": res.stop["stopped"],
+                            "dloglik": float_ref.loglik(points_m, res.params) - ll_full})
+    ll = full.loglik
+    for t in LL_TOLS:
+        em_pair = [i for i in range(1, len(ll)) if full.algs[i - 1] == full.algs[i] == "em"]
+        i = next((i for i in em_pair if abs(ll[i] - ll[i - 1]) < t), len(ll) - 1)
+        out["rows"].append({"tol": t, "schedule": "K-means + EM, loglik change", "passes": i + 1, "km_passes": km_iters,
+                            "stopped": "converged" if i < len(ll) - 1 else "schedule", "dloglik": ll[i] - ll[-1]})
+    return out
+
+
+STUDIES = ("g_frac", "rules", "grid", "floor", "rstd", "far", "stop")
 
 
 def run(kind: str, points_m: np.ndarray, k: int, presets, label: str, em_iters: int = 25, f_rstd=None):
@@ -174,6 +217,11 @@ def run(kind: str, points_m: np.ndarray, k: int, presets, label: str, em_iters: 
             r = study_far(points_m, k, name, em_iters=em_iters)
             yield (f"{head}: final loglik - float (far points in the last pass) ("
                    + ", ".join(f"{rule} {r[rule]['dloglik']:+.3f} ({r[rule]['far']})" for rule in FAR_RULES) + ")"), r
+        elif kind == "stop":
+            r = study_stop(points_m, k, name, em_iters=em_iters)
+            yield (f"{head}: schedule {sum(r['schedule'])} passes, loglik {r['schedule_loglik']:.4f}; stop ("
+                   + ", ".join(f"{row['schedule']} tol {row['tol']:g}: {row['passes']} passes {row['dloglik']:+.4f}"
+                               for row in r["rows"]) + ")"), r
         elif kind == "rules":
             r = study_g_rules(points_m, k, name, em_iters=em_iters)
             yield (f"{head}: final loglik - float (" + ", ".join(f"{rule} {r[rule]['dloglik']:+.3f}" for rule in RULES)

@@ -82,7 +82,7 @@ class StreamSettings:
     n: int | None = None
     backend: str = "fixed"
     preset: str | None = None
-    tol: float | None = None  # None: pymodel.core.converge.DEFAULT_TOL
+    tol: float | None = None  # warm frames; None: pymodel.core.converge.STREAM_TOL (cold frames: DEFAULT_TOL)
     km_iters: int = 10  # cold starts: K-means passes at most
     em_iters: int = 25  # EM passes at most, every frame
     cold_every: int = 0  # a cold start every this many frames (0: frame 0 only)
@@ -91,6 +91,7 @@ class StreamSettings:
     k_max: int | None = None
     rtl_frames: int | None = None  # backend rtl: only the first this many frames on the RTL, the rest on the model
     clock_mhz: float = 250.0
+    compare_cold: bool = False  # also map every frame cold with the full schedule (model), for the report
 
 
 @dataclass
@@ -109,6 +110,7 @@ class FrameResult:
     on_rtl: bool = False
     cycles: list[int] = field(default_factory=list)  # per pass, rtl only
     mismatches: int = 0
+    cold_loglik: float | None = None  # compare_cold: the full cold schedule's map on the same points
     params: Params | None = None
 
     def record(self) -> dict:
@@ -117,10 +119,14 @@ class FrameResult:
         return d
 
 
-def frame_tol(s: StreamSettings) -> float:
+def frame_tol(s: StreamSettings, warm: bool = True) -> float:
+    """The stop's tolerance: warm frames ``s.tol`` (default converge.STREAM_TOL), cold frames
+    converge.DEFAULT_TOL (a cold start is a single frame's fit)."""
     from ..core import converge
 
-    return converge.DEFAULT_TOL if s.tol is None else s.tol
+    if not warm:
+        return converge.DEFAULT_TOL
+    return converge.STREAM_TOL if s.tol is None else s.tol
 
 
 def model_fit(pts: np.ndarray, s: StreamSettings, start: Params | None):
@@ -129,9 +135,22 @@ def model_fit(pts: np.ndarray, s: StreamSettings, start: Params | None):
     from ..core import fixed
 
     km = s.km_iters if start is None else 0
+    tol = frame_tol(s, start is not None)
     if s.backend == "float":
-        return float_ref.fit(pts, s.k, km, s.em_iters, tol=frame_tol(s), track_ll=False, start=start)
-    return fixed.fit(pts, s.k, s.preset, km, s.em_iters, tol=frame_tol(s), track_ll=False, start=start)
+        return float_ref.fit(pts, s.k, km, s.em_iters, tol=tol, track_ll=False, start=start)
+    return fixed.fit(pts, s.k, s.preset, km, s.em_iters, tol=tol, track_ll=False, start=start)
+
+
+def cold_reference(pts: np.ndarray, s: StreamSettings) -> float:
+    """The log-likelihood of the frame's map from the full cold schedule (K-means then EM, every
+    pass, no stop) on the model of the stream's backend: what a warm frame is compared with."""
+    from ..core import fixed
+
+    if s.backend == "float":
+        res = float_ref.fit(pts, s.k, s.km_iters, s.em_iters, track_ll=False)
+    else:
+        res = fixed.fit(pts, s.k, s.preset, s.km_iters, s.em_iters, track_ll=False)
+    return float_ref.loglik(pts, res.params)
 
 
 def frame_clouds(frames: list[Path], camera: dict, n: int | None, max_depth: float | None = None):
@@ -164,11 +183,17 @@ def run(clouds, s: StreamSettings, progress=None, rtl_fit=None) -> list[FrameRes
                          loglik=float_ref.loglik(pts, res.params), dropped=int(res.dropped[-1]),
                          live=int((res.params.pi > 0).sum()), on_rtl=on_rtl, cycles=list(hw.get("cycles", [])),
                          mismatches=int(hw.get("mismatches", 0)), params=res.params)
+        if s.compare_cold:
+            fr.cold_loglik = cold_reference(pts, s)
         out.append(fr)
         prev = res.params
         if progress:
             progress(fr)
     return out
+
+
+def _spread(v: list[float]) -> dict | None:
+    return {"mean": float(np.mean(v)), "min": float(np.min(v)), "max": float(np.max(v))} if v else None
 
 
 def summary(frames: list[FrameResult]) -> dict:
@@ -184,6 +209,7 @@ def summary(frames: list[FrameResult]) -> dict:
         "passes_max_warm": max((f.passes for f in warm), default=None),
         "loglik_mean": float(np.mean([f.loglik for f in frames])),
         "reseeded_total": int(sum(f.reseeded for f in frames)),
+        "loglik_minus_cold": _spread([f.loglik - f.cold_loglik for f in frames if f.cold_loglik is not None]),
         "stopped": stops,
         "rtl_frames": sum(f.on_rtl for f in frames),
         "mismatches": int(sum(f.mismatches for f in frames)),

@@ -1,18 +1,21 @@
 """When to stop a frame's passes early: signals the PS has for free, from the statistics of each pass
-(docs/numerics.md section 11 has the rules and the measurements behind the default).
+(docs/numerics.md section 13 has the rules and the measurements behind the default).
 
-K-means: when UpdateParam returns the means the pass ran with (for the fixed-point model: the same
-mean codes), no assignment changed and every further K-means pass would repeat it; the schedule
-moves on to EM (exact: the map is the one the full schedule gives).
-
-EM: the *parameter change* of a pass, from the parameters UpdateParam computed before and after it
-(no extra pass over the points, O(K) on the PS): per component live before and after, the largest of
+The *parameter change* of a pass, from the parameters UpdateParam computed before and after it (no
+extra pass over the points, O(K) on the PS): per component live before and after, the largest of
 |delta mu| / sigma (per axis), |delta ln sigma| (per axis) and |delta pi| / pi; a component that
-was born or died counts as unbounded. The frame's change is the largest over the components
-(:data:`AGGREGATE`). EM stops when it falls below ``tol`` (:data:`DEFAULT_TOL` unless the user
-gives one). On the fixed-point model and the RTL a second, exact signal: the parameter block the
-PS would write next equals the one of the pass just run, so the IP would return the same statistics
-again ("repeated").
+was born or died counts as unbounded. The pass's change is the mean of those over the live
+components weighted by their weights (:data:`AGGREGATE`; the largest over the components is the
+alternative, measured and rejected: a few light components keep moving by 0.05-0.2 sigma per pass
+long after the map has settled, so it never stops).
+
+K-means ends (and EM begins) when the change of a K-means pass is below ``tol`` (sigma there is
+the cluster's spread from the same statistics), or exactly when UpdateParam returns the means the
+pass ran with (the same mean codes on the fixed-point model): then no assignment changed and every
+further K-means pass would repeat it. EM stops when the change falls below ``tol``
+(:data:`DEFAULT_TOL` unless the user gives one), or, on the fixed-point model and the RTL, exactly
+when the parameter block the PS would write next equals the one of the pass just run, so the IP
+would return the same statistics again ("repeated").
 """
 
 from __future__ import annotations
@@ -21,11 +24,15 @@ import numpy as np
 
 from .update import Params
 
-# EM stops when the parameter change of a pass is below this (docs/numerics.md section 11: the
+# EM stops when the parameter change of a pass is below this (docs/numerics.md section 13: the
 # curve of passes against log-likelihood on the room, the bunny and TUM frames)
 DEFAULT_TOL = 0.01
+# a warm-started frame of a stream (pymodel.apps.stream) continues the previous frame's EM: measured on
+# the TUM fr3 sequence (docs/results.md, "Streaming"), its maps at this tolerance are no worse than a
+# cold full schedule's of the same frame; cold frames of a stream use DEFAULT_TOL
+STREAM_TOL = 0.03
 AGGREGATES = ("max", "weighted")
-AGGREGATE = "max"
+AGGREGATE = "weighted"
 
 # why a frame's passes ended (the reports' "stopped")
 SCHEDULE, CONVERGED, REPEATED = "schedule", "converged", "repeated"
@@ -67,10 +74,10 @@ def check_tol(tol: float | None) -> None:
 
 class Schedule:
     """Algorithm 3's passes: up to ``km_iters`` K-means then up to ``em_iters`` EM passes. Without
-    ``tol`` every pass runs (the paper's fixed schedule); with it K-means ends when the next pass's
-    means equal this pass's (so would its assignments) and EM when the parameter change falls below
-    ``tol`` or the next parameter block equals this one. Iterate for each pass's algorithm; after
-    each pass call :meth:`after`, then :meth:`repeated` if the next pass's inputs equal this one's."""
+    ``tol`` every pass runs (the paper's fixed schedule); with it K-means and EM end when the
+    parameter change falls below ``tol`` or the next pass's inputs equal this one's (module
+    docstring). Iterate for each pass's algorithm; after each pass call :meth:`after`, then
+    :meth:`repeated` if the next pass's inputs equal this one's."""
 
     def __init__(self, km_iters: int, em_iters: int, tol: float | None = None, aggregate: str | None = None):
         check_tol(tol)
