@@ -104,12 +104,23 @@ def cmd_stream(args) -> int:
     from tqdm import tqdm
 
     from . import mapping
-    from .apps import io, stream
+    from .apps import io, scenes, stream
 
-    frames = stream.list_frames(args.depth)
-    cam = io.read_tum_camera(args.camera)
+    if args.scene:
+        if args.max_depth is not None or args.camera:
+            raise InputError("--max-depth and --camera apply to depth sequences, not to --scene")
+        stems = [f"room-walk-{i:03d}" for i in range(args.frames or 16)]
+        clouds = scenes.room_walk(len(stems), args.n, args.seed)
+        source = f"scene:{args.scene}"
+    else:
+        if not args.camera:
+            raise InputError("a depth sequence needs --camera camera.txt (fx fy cx cy depth_scale)")
+        frames = stream.list_frames(args.depth)[: args.frames or None]
+        cam = io.read_tum_camera(args.camera)
+        stems = [f.stem for f in frames]
+        clouds = stream.frame_clouds(frames, cam, args.n, args.max_depth)
+        source = str(args.depth)
     out_dir = Path(args.out_dir)
-    stems = [f.stem for f in frames]
     if len(set(stems)) != len(stems):
         raise InputError(f"{args.depth}: two frames share a name; their maps would overwrite each other in {out_dir}")
     report_path = args.report or out_dir / "stream.json"
@@ -120,20 +131,20 @@ def cmd_stream(args) -> int:
                               km_iters=args.km_iters, em_iters=args.em_iters, cold_every=args.cold_every,
                               max_depth=args.max_depth, sim=args.sim, k_max=args.k_max, rtl_frames=args.rtl_frames,
                               clock_mhz=args.clock_mhz, compare_cold=args.compare_cold)
-    bar = tqdm(total=len(frames), desc=f"stream {args.backend} K={args.k}", unit="frame", disable=args.quiet or None)
+    bar = tqdm(total=len(stems), desc=f"stream {args.backend} K={args.k}", unit="frame", disable=args.quiet or None)
 
     def step(fr):
         bar.set_postfix(passes=fr.passes, stopped=fr.stopped)
         bar.update()
 
     try:
-        res_list = mapping.stream(stream.frame_clouds(frames, cam, args.n, args.max_depth), s, step)
+        res_list = mapping.stream(clouds, s, step)
     except RuntimeError as exc:  # the co-simulation failed or a pass differs from the model
         bar.close()
         outputs.note(str(exc))
         return 1
     bar.close()
-    report = mapping.stream_report(res_list, s, str(args.depth))
+    report = mapping.stream_report(res_list, s, source)
     outputs.write_stream(res_list, report, maps, report_path, plot_path)
     if not args.quiet:
         outputs.print_stream(report)
@@ -401,10 +412,14 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--k", type=_positive_int, default=64)
     v.set_defaults(func=cmd_navigate)
 
-    m = sub.add_parser("stream", parents=[sched],
+    m = sub.add_parser("stream", parents=[sched, seed],
                        help="one map per depth frame of a sequence, each frame warm-started from the last")
-    m.add_argument("depth", help="folder of depth PNGs (name order) or a TUM associations/depth list file")
-    m.add_argument("--camera", required=True, help="intrinsics file (TUM camera.txt format)")
+    msrc = m.add_mutually_exclusive_group(required=True)
+    msrc.add_argument("depth", nargs="?", help="folder of depth PNGs (name order) or a TUM associations/depth list")
+    msrc.add_argument("--scene", choices=["room-walk"],
+                      help="a synthetic sequence instead: the depth camera walking through the room scene")
+    m.add_argument("--camera", help="intrinsics file (TUM camera.txt format); needed for a depth sequence")
+    m.add_argument("--frames", type=_positive_int, default=None, help="only the first FRAMES frames (room-walk: 16)")
     m.add_argument("--k", type=_positive_int, required=True, help="number of components (1..128)")
     m.add_argument("--n", type=_positive_int, default=None, help="voxel-filter every frame to about N points")
     m.add_argument("--backend", choices=["float", "fixed", "rtl"], default="fixed")

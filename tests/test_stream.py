@@ -259,3 +259,34 @@ def test_stream_rate_fills_unmeasured_frames_from_the_measured_overhead():
     assert r["per_frame"][1]["cycles_total"] == 3 * (1100 + 36 + 60)
     assert r["warm"]["ip_fps"] == pytest.approx(250e6 / (3 * 1196))
     assert cosim.stream_rate([frames[1]], 4) is None
+
+
+def test_room_walk_is_a_camera_frame_sequence():
+    seq = list(scenes.room_walk(3, n_target=2000))
+    assert [n for n, _ in seq] == ["room-walk-000", "room-walk-001", "room-walk-002"]
+    for _, pts in seq:
+        assert abs(pts.shape[0] - 2000) <= 0.1 * 2000
+        assert np.all(pts[:, 2] > 0.29)  # depth along the optical axis (the camera sees from 0.3 m)
+    assert not np.allclose(seq[0][1].mean(axis=0), seq[2][1].mean(axis=0), atol=1e-3)  # the camera moved
+
+
+def test_cli_stream_scene_and_its_bad_options(tmp_path):
+    out = tmp_path / "o"
+    assert cli.main(["stream", "--scene", "room-walk", "--frames", "2", "--k", "4", "--n", "800", "--em-iters", "5",
+                     "--km-iters", "2", "--out-dir", str(out), "--quiet"]) == 0
+    rep = json.loads((out / "stream.json").read_text())
+    assert rep["input"] == "scene:room-walk" and len(rep["frames"]) == 2
+    assert cli.main(["stream", "--scene", "room-walk", "--max-depth", "3", "--k", "4", "--out-dir",
+                     str(tmp_path / "p")]) == 2
+    assert cli.main(["stream", str(tmp_path), "--k", "4", "--out-dir", str(tmp_path / "q")]) == 2  # no --camera
+
+
+def test_calibrate_stop_study_rows():
+    from pymodel.apps import calibrate
+
+    b = scenes.blobs(k=4, n=2000, seed=6)
+    r = calibrate.study_stop(b.points, 4, "exp5", km_iters=3, em_iters=10)
+    assert len(r["rows"]) == len(calibrate.STOP_TOLS) + 1 + len(calibrate.LL_TOLS)
+    for row in r["rows"]:
+        assert 1 <= row["passes"] <= 13 and np.isfinite(row["dloglik"])
+    assert r["rows"][len(calibrate.STOP_TOLS)]["km_passes"] == 0  # EM alone
