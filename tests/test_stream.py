@@ -290,3 +290,13 @@ def test_calibrate_stop_study_rows():
     for row in r["rows"]:
         assert 1 <= row["passes"] <= 13 and np.isfinite(row["dloglik"])
     assert r["rows"][len(calibrate.STOP_TOLS)]["km_passes"] == 0  # EM alone
+
+
+def test_cli_fit_tol_alone_takes_the_default(tmp_path):
+    rep = tmp_path / "r.json"
+    assert cli.main(["fit", "--scene", "blobs", "--n", "3000", "--k", "4", "--em-iters", "60", "--tol",
+                     "--report", str(rep), "--quiet"]) == 0
+    r = json.loads(rep.read_text())
+    assert r["tol"] == converge.DEFAULT_TOL and r["stopped"] in (converge.CONVERGED, converge.REPEATED)
+    assert r["passes"]["em"] < 60 and len(r["param_change"]) == len(r["algs"])
+    assert cli.main(["fit", "--scene", "blobs", "--n", "3000", "--k", "4", "--tol", "0", "--quiet"]) == 2
