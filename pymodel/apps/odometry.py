@@ -107,9 +107,9 @@ def run(root: Path, n_points: int = 30_000, k: int = 128, max_frames: int | None
         if init == "stream":
             s = stream.StreamSettings(k=k, backend="float" if preset_name == "exp1" else "fixed", preset=preset_name,
                                       km_iters=km_iters, em_iters=em_iters)
-            frames = stream.run([(str(i), c) for i, c in enumerate(clouds)], s, progress=lambda _f: bar.update())
-            maps = [f.params for f in frames]
-            r.passes = [f.passes for f in frames]
+            streamed = stream.run([(str(i), c) for i, c in enumerate(clouds)], s, progress=lambda _f: bar.update())
+            maps = [f.params for f in streamed]
+            r.passes = [f.passes for f in streamed]
         else:
             maps = []
             for c in clouds:
