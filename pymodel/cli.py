@@ -257,10 +257,12 @@ def cmd_table1(args) -> int:
 def cmd_odometry(args) -> int:
     from .apps import odometry, scenes
 
-    tum = _shared_data("game odometry", scenes.TUM_FR3, "groundtruth.txt")
+    if args.scene and args.max_depth is not None:
+        raise InputError("--max-depth applies to the TUM sequence, not to --scene room-walk")
+    tum = None if args.scene else _shared_data("game odometry", scenes.TUM_FR3, "groundtruth.txt")
     outputs.preflight(dirs=[args.out_dir])
     outputs.write_study(args.out_dir, odometry.study(tum, args.n, args.k, args.frames, args.km_iters, args.em_iters,
-                                                     args.seed, args.quick, args.max_depth))
+                                                     args.seed, args.quick, args.max_depth, args.scene))
     return 0
 
 
@@ -401,6 +403,8 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--frames", type=_positive_int, default=None, help="use only the first FRAMES frames")
     o.add_argument("--max-depth", type=_positive_float, default=None, metavar="M",
                    help="drop pixels farther than M metres in every frame (off unless given)")
+    o.add_argument("--scene", choices=["room-walk"], default=None,
+                   help="the synthetic walk through the room (2 cm and 1 deg per frame, poses known) instead of TUM")
     o.set_defaults(func=cmd_odometry)
 
     v = sub.add_parser("navigate", parents=[sched, seed, quick],

@@ -59,7 +59,8 @@ def print_fit(report: dict, written: list[str]) -> None:
     if report["backend"] == "rtl":
         print_rtl(report["rtl"])
     print(f"{report['backend']}/{report['preset']}: N={report['n_points']} K={report['k']} passes "
-          f"km={report['passes']['km']} em={report['passes']['em']} ({report['stopped']}) loglik={report['final_loglik']:.4f} "
+          f"km={report['passes']['km']} em={report['passes']['em']} ({report['stopped']}) "
+          f"loglik={report['final_loglik']:.4f} "
           f"dropped(last)={report['dropped_points'][-1]} live={report['live_components']} wall={report['wall_s']:.1f}s")
     if written:
         print("wrote " + ", ".join(written))

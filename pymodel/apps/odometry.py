@@ -88,19 +88,28 @@ class Run:
     abs_trans_mm: list[float] = field(default_factory=list)
     est_xyz: list[list[float]] = field(default_factory=list)
     passes: list[int] = field(default_factory=list)  # per frame
+    step_ratio: list[float] = field(default_factory=list)  # per step: estimated / true translation length
 
 
 def run(root: Path, n_points: int = 30_000, k: int = 128, max_frames: int | None = None, configs=None,
         km_iters: int = 10, em_iters: int = 25, seed: int = 0, progress: bool = True,
         max_depth: float | None = None):
-    from tqdm import tqdm
-
     frames = odometry_frames(root, max_frames)
     clouds = [frame_cloud(root, f[1], n_points, max_depth) for f in frames]
     gt = [f[2] for f in frames]
+    runs = run_clouds(clouds, gt, k, configs, km_iters, em_iters, seed, progress)
+    return runs, [g[:3, 3].tolist() for g in gt], [f[0] for f in frames]
+
+
+def run_clouds(clouds: list[np.ndarray], gt: list[np.ndarray], k: int = 128, configs=None, km_iters: int = 10,
+               em_iters: int = 25, seed: int = 0, progress: bool = True) -> dict:
+    """Maps of every cloud per configuration, registered frame to frame; errors against the
+    camera-to-world poses ``gt``."""
+    from tqdm import tqdm
+
     runs = {}
     configs = configs or list(CONFIGS)
-    bar = tqdm(total=len(configs) * len(frames), desc="odometry", unit="map", disable=not progress or None)
+    bar = tqdm(total=len(configs) * len(clouds), desc="odometry", unit="map", disable=not progress or None)
     for label in configs:
         preset_name, init = CONFIGS[label]
         r = Run(label)
@@ -124,23 +133,24 @@ def run(root: Path, n_points: int = 30_000, k: int = 128, max_frames: int | None
             T_gt = np.linalg.inv(gt[i - 1]) @ gt[i]
             r.rel_trans_mm.append(1000 * register.translation_error(T, T_gt))
             r.rel_rot_deg.append(register.rotation_error_deg(T, T_gt))
+            r.step_ratio.append(float(np.linalg.norm(T[:3, 3]) / max(np.linalg.norm(T_gt[:3, 3]), 1e-12)))
             P = P @ T
             r.est_xyz.append(P[:3, 3].tolist())
             r.abs_trans_mm.append(1000 * float(np.linalg.norm(P[:3, 3] - gt[i][:3, 3])))
         runs[label] = r
     bar.close()
-    return runs, [g[:3, 3].tolist() for g in gt], [f[0] for f in frames]
+    return runs
 
 
 def markdown(runs: dict, title: str) -> str:
     rows = [f"**{title}**", "",
             "| configuration | passes per frame (mean) | RPE translation mean (mm) | median | RPE rotation mean (deg) "
-            "| median | final position error (mm) |",
-            "|---|---:|---:|---:|---:|---:|---:|"]
+            "| median | final position error (mm) | step estimated / true (median) |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|"]
     for lab, r in runs.items():
         rows.append(f"| {lab} | {np.mean(r.passes):.2f} | {np.mean(r.rel_trans_mm):.2f} | "
                     f"{np.median(r.rel_trans_mm):.2f} | {np.mean(r.rel_rot_deg):.3f} | "
-                    f"{np.median(r.rel_rot_deg):.3f} | {r.abs_trans_mm[-1]:.2f} |")
+                    f"{np.median(r.rel_rot_deg):.3f} | {r.abs_trans_mm[-1]:.2f} | {np.median(r.step_ratio):.2f} |")
     return "\n".join(rows)
 
 
@@ -183,16 +193,28 @@ def plot(path, runs: dict, gt_xyz, title: str) -> None:
     save_png(fig, path)
 
 
-def study(root: Path, n_points: int = 30_000, k: int = 128, max_frames: int | None = None, km_iters: int = 10,
-          em_iters: int = 25, seed: int = 0, quick: bool = False, max_depth: float | None = None) -> Study:
-    """`game odometry` on the TUM sequence in ``root``; ``max_depth`` (m) cuts every frame (off unless given)."""
+def study(root: Path | None, n_points: int = 30_000, k: int = 128, max_frames: int | None = None, km_iters: int = 10,
+          em_iters: int = 25, seed: int = 0, quick: bool = False, max_depth: float | None = None,
+          scene: str | None = None) -> Study:
+    """`game odometry` on the TUM sequence in ``root``, or on ``scene`` "room-walk" (the synthetic
+    walk, its poses known exactly); ``max_depth`` (m) cuts every TUM frame (off unless given)."""
     if quick:
         n_points, k, max_frames, km_iters, em_iters = 3000, 16, 3, 3, 5
-    runs, gt, ts = run(root, n_points, k, max_frames, km_iters=km_iters, em_iters=em_iters, seed=seed,
-                       max_depth=max_depth)
-    cut = "" if max_depth is None else f", depth <= {max_depth:g} m"
-    title = f"TUM fr3/long_office_household: {len(gt)} frames, N~{n_points} per frame, K={k}{cut}"
+    if scene == "room-walk":
+        from . import scenes
+
+        nf = max_frames or 16
+        clouds = [c for _, c in scenes.room_walk(nf, n_points, seed)]
+        poses = scenes.room_walk_poses(nf)
+        runs = run_clouds(clouds, poses, k, None, km_iters, em_iters, seed)
+        gt, ts = [g[:3, 3].tolist() for g in poses], list(range(nf))
+        title = f"room walk (synthetic, 2 cm and 1 deg per frame): {nf} frames, N~{n_points} per frame, K={k}"
+    else:
+        runs, gt, ts = run(root, n_points, k, max_frames, km_iters=km_iters, em_iters=em_iters, seed=seed,
+                           max_depth=max_depth)
+        cut = "" if max_depth is None else f", depth <= {max_depth:g} m"
+        title = f"TUM fr3/long_office_household: {len(gt)} frames, N~{n_points} per frame, K={k}{cut}"
     rec = {"protocol": {"n_points": n_points, "k": k, "frames": len(gt), "km_iters": km_iters, "em_iters": em_iters,
-                        "seed": seed, "max_depth_m": max_depth, "timestamps": ts},
+                        "seed": seed, "max_depth_m": max_depth, "timestamps": ts, "scene": scene or "tum-fr3"},
            "groundtruth_xyz": gt, "runs": {lab: r.__dict__ for lab, r in runs.items()}}
     return Study("odometry", markdown(runs, title), rec, lambda path: plot(path, runs, gt, title))

@@ -86,22 +86,35 @@ def room(n_target: int = 90_000, seed: int = 0) -> np.ndarray:
     return voxel_downsample_to(pts, n_target)
 
 
-def room_walk(frames: int = 16, n_target: int | None = 30_000, seed: int = 0, step_m: float = 0.02,
-              turn_deg: float = 1.0):
-    """A depth-camera sequence through the room, for streams: the camera walks ``step_m`` per frame
-    (0.6 m/s at 30 fps, a hand-held pace) and turns ``turn_deg`` per frame; yields (name, cloud in the
-    camera frame, voxel-filtered to about ``n_target``) per frame, each with its own depth noise."""
-    from .io import voxel_downsample_to
-
+def room_walk_poses(frames: int = 16, step_m: float = 0.02, turn_deg: float = 1.0) -> list[np.ndarray]:
+    """Camera-to-world 4x4 poses of :func:`room_walk`: the camera walks ``step_m`` per frame (0.6 m/s
+    at 30 fps, a hand-held pace) along a fixed heading and turns ``turn_deg`` per frame about the
+    vertical."""
     eye0, tgt0 = np.array([0.4, 0.4, 1.5]), np.array([4.5, 3.5, 0.8])
     walk = np.array([1.0, 0.6, 0.0]) / np.linalg.norm([1.0, 0.6, 0.0])
+    d = tgt0 - eye0
+    out = []
     for i in range(frames):
         eye = eye0 + i * step_m * walk
         a = np.radians(i * turn_deg)
-        d = tgt0 - eye0
         tgt = eye + np.array([d[0] * np.cos(a) - d[1] * np.sin(a), d[0] * np.sin(a) + d[1] * np.cos(a), d[2]])
-        pts = depth_camera_room(eye=eye, target=tgt, seed=seed + i)
-        cam = (pts - eye) @ _look_at(eye, tgt)
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = _look_at(eye, tgt), eye
+        out.append(T)
+    return out
+
+
+def room_walk(frames: int = 16, n_target: int | None = 30_000, seed: int = 0, step_m: float = 0.02,
+              turn_deg: float = 1.0):
+    """A depth-camera sequence through the room, for streams and odometry with a known motion
+    (:func:`room_walk_poses`); yields (name, cloud in the camera frame, voxel-filtered to about
+    ``n_target``) per frame, each with its own depth noise."""
+    from .io import voxel_downsample_to
+
+    for i, T in enumerate(room_walk_poses(frames, step_m, turn_deg)):
+        eye, rot = T[:3, 3], T[:3, :3]
+        pts = depth_camera_room(eye=eye, target=eye + rot[:, 2], seed=seed + i)
+        cam = (pts - eye) @ rot
         yield f"room-walk-{i:03d}", (cam if n_target is None else voxel_downsample_to(cam, n_target))
 
 
