@@ -117,9 +117,13 @@ def test_odometry_quick(tmp_path, capsys, shared_data):
         pytest.skip("TUM fr3/long_office_household is not in ../shared/data")
     assert cli.main(["odometry", "--quick", "--out-dir", str(tmp_path)]) == 0
     res = json.loads((tmp_path / "odometry.json").read_text())
-    assert set(res["runs"]) == {"float-kmeans", "float-random", "exp3-kmeans", "exp5-kmeans"}
+    assert set(res["runs"]) == {"float-kmeans", "float-random", "exp3-kmeans", "exp5-kmeans", "float-stream",
+                                "exp5-stream"}
     for r in res["runs"].values():
         assert len(r["rel_trans_mm"]) == 2 and np.all(np.isfinite(r["rel_trans_mm"]))
+        assert len(r["passes"]) == 3 and len(r["step_ratio"]) == 2
+    stream = res["runs"]["exp5-stream"]["passes"]
+    assert stream[0] <= 8 and all(p <= 5 for p in stream[1:])  # a cold start, then warm EM (--quick: 3 + 5)
     assert (tmp_path / "odometry.png").read_bytes()[:4] == b"\x89PNG"
 
 
