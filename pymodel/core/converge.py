@@ -55,16 +55,19 @@ def component_change(prev: Params, new: Params) -> tuple[np.ndarray, np.ndarray]
 
 
 def param_change(prev: Params, new: Params, aggregate: str = AGGREGATE) -> float:
-    """The parameter change of one pass (module docstring); 0 when no component is live."""
-    c, live = component_change(prev, new)
+    """The parameter change of one pass (module docstring): inf if a component was born or died, 0
+    when no component is live."""
     if aggregate not in AGGREGATES:
         raise ValueError(f"aggregate must be one of {AGGREGATES}, not {aggregate!r}")
-    if not np.any(np.isfinite(c)) and np.any(c):
+    c, live = component_change(prev, new)
+    if np.any(np.isinf(c)):
         return float("inf")
-    if aggregate == "max" or not np.any(live):
-        return float(np.max(c)) if c.size else 0.0
+    if not np.any(live):
+        return 0.0
+    if aggregate == "max":
+        return float(c[live].max())
     w = new.pi[live]
-    return float(np.sum(w * c[live]) / np.sum(w)) if np.all(np.isfinite(c)) else float("inf")
+    return float(np.sum(w * c[live]) / np.sum(w))
 
 
 def check_tol(tol: float | None) -> None:
@@ -104,8 +107,8 @@ class Schedule:
             self.stopped = SCHEDULE
 
     def after(self, alg: str, prev: Params, new: Params) -> None:
-        """Book-keeping after one pass: the parameters before and after it (``change``: the EM
-        pass's parameter change, nan for K-means)."""
+        """Book-keeping after one pass: the parameters before and after it (``change``: the pass's
+        parameter change)."""
         self._last = alg
         self.change = param_change(prev, new, self.aggregate)
         small = self.tol is not None and self.change < self.tol

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .converge import Schedule
 from .update import Params, update_params
 
 CHUNK = 8192
@@ -133,7 +134,7 @@ class FitResult:
     loglik: list[float] = field(default_factory=list)  # mean LL of the parameters after each pass
     empty: list[int] = field(default_factory=list)  # empty components after each pass
     dropped: list[int] = field(default_factory=list)  # points that contributed nothing (fixed only)
-    change: list[float] = field(default_factory=list)  # EM: the pass's parameter change (converge.py); K-means: nan
+    change: list[float] = field(default_factory=list)  # each pass's parameter change (converge.py)
     stop: dict = field(default_factory=dict)  # passes run and why they ended (converge.Schedule.summary)
     extra: dict = field(default_factory=dict)
 
@@ -164,14 +165,13 @@ def fit(
     floor=0.0,
     start: Params | None = None,
 ) -> FitResult:
-    """Algorithm 3. ``tol``: stop early (pymodel.core.converge: K-means when its means repeat, EM
-    when the parameter change of a pass is below tol); the iteration counts are then maxima.
+    """Algorithm 3. ``tol``: stop early (pymodel.core.converge: K-means and EM when the parameter
+    change of a pass is below tol, K-means also when its means repeat); the iteration counts are
+    then maxima.
     ``init``/``seed``: see :func:`initial_params`. ``floor``: a variance floor (scalar or per axis,
     m^2) above ``reg``, e.g. a fixed-point grid's resolution (pymodel.core.fixed.yardstick_floor_m).
     ``start``: begin from these parameters (a warm start, e.g. the previous frame's map) instead of
     ``init``; components with weight 0 in it stay empty."""
-    from .converge import Schedule
-
     x = np.asarray(points, np.float64)
     p = initial_params(x, k, init, seed, km_iters) if start is None else start.copy()
     res = FitResult(params=p)
