@@ -319,9 +319,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="clock for the fps estimate (--backend rtl)")
     f.add_argument("--preset", default=None, help="fixed-point preset exp2..exp6 (default exp5)")
     f.add_argument("--tol", type=_positive_float, nargs="?", const=-1.0, default=None,
-                   help="stop early: K-means when its means repeat, EM when a pass's parameter change is below "
-                        "TOL (without a value: pymodel.core.converge.DEFAULT_TOL; docs/numerics.md section 13); "
-                        "--km-iters and --em-iters become maxima")
+                   help="stop early: K-means and EM when a pass's parameter change is below TOL, K-means also "
+                        "when its means repeat (without a value: pymodel.core.converge.DEFAULT_TOL, 0.01; "
+                        "docs/numerics.md section 13); --km-iters and --em-iters become maxima")
     f.add_argument("--var-floor", type=_positive_float, default=None, metavar="M2",
                    help="a variance floor of UpdateParam in m^2, on top of reg_covar (1e-6, added) and, for "
                         "fixed, the grid's own floor (docs/numerics.md section 8); float and fixed backends")
