@@ -101,6 +101,10 @@ def print_stream(report: dict) -> None:
     print(f"{report['backend']}/{report['preset']}: {sm['frames']} frames, K={report['k']}: passes per frame "
           f"{sm['passes_mean']:.2f}{warm}; stopped {sm['stopped']}; re-seeded {sm['reseeded_total']}; "
           f"mean loglik {sm['loglik_mean']:.4f}")
+    c = sm["loglik_minus_cold"]
+    if c:
+        print(f"  loglik minus the cold full schedule's, per frame: mean {c['mean']:+.3f}, "
+              f"min {c['min']:+.3f}, max {c['max']:+.3f}")
     if report["backend"] == "rtl":
         print(f"  bit-exact vs pymodel.core.fixed: {sm['rtl_frames']} frame(s) on the RTL, "
               f"{sm['mismatches']} mismatches")

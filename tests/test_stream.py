@@ -161,7 +161,8 @@ def test_jobdir_carries_the_warm_start(tmp_path):
     p = _params()
     job.write_job({}, np.zeros((2, 3)), p)
     q = job.read_start()
-    np.testing.assert_array_equal(q.mu, p.mu) and np.testing.assert_array_equal(q.pi, p.pi)
+    np.testing.assert_array_equal(q.mu, p.mu)
+    np.testing.assert_array_equal(q.pi, p.pi)
 
 
 # ------------------------------------------------------------------ frames and the command
