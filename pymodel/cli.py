@@ -262,7 +262,7 @@ def cmd_odometry(args) -> int:
     tum = None if args.scene else _shared_data("game odometry", scenes.TUM_FR3, "groundtruth.txt")
     outputs.preflight(dirs=[args.out_dir])
     outputs.write_study(args.out_dir, odometry.study(tum, args.n, args.k, args.frames, args.km_iters, args.em_iters,
-                                                     args.seed, args.quick, args.max_depth, args.scene))
+                                                     args.seed, args.quick, args.max_depth, args.scene, args.tol))
     return 0
 
 
@@ -405,6 +405,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="drop pixels farther than M metres in every frame (off unless given)")
     o.add_argument("--scene", choices=["room-walk"], default=None,
                    help="the synthetic walk through the room (2 cm and 1 deg per frame, poses known) instead of TUM")
+    o.add_argument("--tol", type=_positive_float, default=None,
+                   help="the stream configurations' tolerance for warm frames (default: game stream's, 0.03)")
     o.set_defaults(func=cmd_odometry)
 
     v = sub.add_parser("navigate", parents=[sched, seed, quick],

@@ -93,18 +93,19 @@ class Run:
 
 def run(root: Path, n_points: int = 30_000, k: int = 128, max_frames: int | None = None, configs=None,
         km_iters: int = 10, em_iters: int = 25, seed: int = 0, progress: bool = True,
-        max_depth: float | None = None):
+        max_depth: float | None = None, stream_tol: float | None = None):
     frames = odometry_frames(root, max_frames)
     clouds = [frame_cloud(root, f[1], n_points, max_depth) for f in frames]
     gt = [f[2] for f in frames]
-    runs = run_clouds(clouds, gt, k, configs, km_iters, em_iters, seed, progress)
+    runs = run_clouds(clouds, gt, k, configs, km_iters, em_iters, seed, progress, stream_tol)
     return runs, [g[:3, 3].tolist() for g in gt], [f[0] for f in frames]
 
 
 def run_clouds(clouds: list[np.ndarray], gt: list[np.ndarray], k: int = 128, configs=None, km_iters: int = 10,
-               em_iters: int = 25, seed: int = 0, progress: bool = True) -> dict:
+               em_iters: int = 25, seed: int = 0, progress: bool = True, stream_tol: float | None = None) -> dict:
     """Maps of every cloud per configuration, registered frame to frame; errors against the
-    camera-to-world poses ``gt``."""
+    camera-to-world poses ``gt``. ``stream_tol``: the stream configurations' tolerance for warm
+    frames (None: the stream's default)."""
     from tqdm import tqdm
 
     runs = {}
@@ -115,7 +116,7 @@ def run_clouds(clouds: list[np.ndarray], gt: list[np.ndarray], k: int = 128, con
         r = Run(label)
         if init == "stream":
             s = stream.StreamSettings(k=k, backend="float" if preset_name == "exp1" else "fixed", preset=preset_name,
-                                      km_iters=km_iters, em_iters=em_iters)
+                                      km_iters=km_iters, em_iters=em_iters, tol=stream_tol)
             streamed = stream.run([(str(i), c) for i, c in enumerate(clouds)], s, progress=lambda _f: bar.update())
             maps = [f.params for f in streamed]
             r.passes = [f.passes for f in streamed]
@@ -195,7 +196,7 @@ def plot(path, runs: dict, gt_xyz, title: str) -> None:
 
 def study(root: Path | None, n_points: int = 30_000, k: int = 128, max_frames: int | None = None, km_iters: int = 10,
           em_iters: int = 25, seed: int = 0, quick: bool = False, max_depth: float | None = None,
-          scene: str | None = None) -> Study:
+          scene: str | None = None, stream_tol: float | None = None) -> Study:
     """`game odometry` on the TUM sequence in ``root``, or on ``scene`` "room-walk" (the synthetic
     walk, its poses known exactly); ``max_depth`` (m) cuts every TUM frame (off unless given)."""
     if quick:
@@ -206,15 +207,16 @@ def study(root: Path | None, n_points: int = 30_000, k: int = 128, max_frames: i
         nf = max_frames or 16
         clouds = [c for _, c in scenes.room_walk(nf, n_points, seed)]
         poses = scenes.room_walk_poses(nf)
-        runs = run_clouds(clouds, poses, k, None, km_iters, em_iters, seed)
+        runs = run_clouds(clouds, poses, k, None, km_iters, em_iters, seed, stream_tol=stream_tol)
         gt, ts = [g[:3, 3].tolist() for g in poses], list(range(nf))
         title = f"room walk (synthetic, 2 cm and 1 deg per frame): {nf} frames, N~{n_points} per frame, K={k}"
     else:
         runs, gt, ts = run(root, n_points, k, max_frames, km_iters=km_iters, em_iters=em_iters, seed=seed,
-                           max_depth=max_depth)
+                           max_depth=max_depth, stream_tol=stream_tol)
         cut = "" if max_depth is None else f", depth <= {max_depth:g} m"
         title = f"TUM fr3/long_office_household: {len(gt)} frames, N~{n_points} per frame, K={k}{cut}"
     rec = {"protocol": {"n_points": n_points, "k": k, "frames": len(gt), "km_iters": km_iters, "em_iters": em_iters,
-                        "seed": seed, "max_depth_m": max_depth, "timestamps": ts, "scene": scene or "tum-fr3"},
+                        "seed": seed, "max_depth_m": max_depth, "timestamps": ts, "scene": scene or "tum-fr3",
+                        "stream_tol": stream_tol},
            "groundtruth_xyz": gt, "runs": {lab: r.__dict__ for lab, r in runs.items()}}
     return Study("odometry", markdown(runs, title), rec, lambda path: plot(path, runs, gt, title))
