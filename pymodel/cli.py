@@ -202,6 +202,17 @@ def cmd_spec(args) -> int:
             return 1
         outputs.line(f"{args.check_docs}: derived-format table matches spec.json")
         return 0
+    if args.regs_write or args.regs_html or args.regs_h or args.regs_ipxact:
+        from .hw import regsgen
+        if args.regs_write:
+            for path in regsgen.write_all():
+                outputs.line(f"wrote {path.relative_to(paths.REPO)}")
+            outputs.line("docs/registers.md: paste `game spec --regs-md` if the table changed")
+        elif args.regs_html:
+            outputs.line(f"wrote {regsgen.html(Path(args.regs_html))}")
+        else:
+            sys.stdout.write(regsgen.c_header() if args.regs_h else regsgen.ipxact())
+        return 0
     text = (spec.verilog_header(args.verilog) if args.verilog else spec.phi_lut_hex(args.phi_hex) if args.phi_hex
             else spec.phi_lut_verilog() if args.phi_vh else regmap.verilog_header() if args.regs_vh
             else regmap.markdown() + "\n" if args.regs_md
@@ -349,6 +360,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--phi-vh", action="store_true", help="the phi ROM contents (rtl/phi_lut.vh)")
     g.add_argument("--regs-vh", action="store_true", help="register map localparams (rtl/kmem_regs.vh)")
     g.add_argument("--regs-md", action="store_true", help="register map table (docs/registers.md)")
+    g.add_argument("--regs-h", action="store_true", help="register map C header (sw/include/kmem_regs.h, PeakRDL)")
+    g.add_argument("--regs-ipxact", action="store_true", help="IP-XACT component (rtl/kmem_top.ipxact.xml)")
+    g.add_argument("--regs-write", action="store_true",
+                   help="rewrite every committed file generated from rtl/kmem_regs.rdl")
+    g.add_argument("--regs-html", metavar="DIR", help="PeakRDL-html register documentation into DIR")
     g.add_argument("--json", metavar="PRESET", help="all fields of a preset as JSON")
     g.add_argument("--check-docs", metavar="FILE", help="fail if FILE lacks the current table")
     s.set_defaults(func=cmd_spec)

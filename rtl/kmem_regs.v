@@ -4,7 +4,7 @@
 
 /*
  * Control: the AXI-Lite slave and register file of kmem_top (docs/registers.md,
- * offsets and fields from rtl/kmem_regs.vh, generated from pymodel/core/spec.json).
+ * offsets and fields from rtl/kmem_regs.vh, generated from rtl/kmem_regs.rdl).
  *
  * One read and one write in flight; a write needs AW and W (taken in the same
  * cycle), wstrb selects bytes. Responses:

@@ -5,7 +5,7 @@ a byte array pre-filled with a guard pattern, with optional failing address rang
 accesses answer SLVERR) and a log of every access. :class:`KmemPS` owns it and an
 ``AxiLiteMaster`` on the register port: it lays out the point buffer, the parameter block and
 the statistics block (docs/numerics.md section 9), programs the registers by name from the
-register map in spec.json (pymodel.core.regmap), starts a pass, waits for the interrupt and reads
+register map of rtl/kmem_regs.rdl (pymodel.core.regmap), starts a pass, waits for the interrupt and reads
 the statistics back.
 """
 

@@ -1,7 +1,9 @@
-"""kmem_regs (control): the AXI-Lite register file against the register map of spec.json
-(pymodel.core.regmap) - read/write/strobes of every RW register, SLVERR on read-only registers and on
-writes while busy (STATUS.REFUSED), DECERR on unmapped offsets, the one-cycle start pulse, DONE and
-the error bits from the sequencer, write-1-to-clear, the interrupt; AXI-Lite channel pauses."""
+"""kmem_regs (control): the AXI-Lite register file against the register map of rtl/kmem_regs.rdl
+(pymodel.core.regmap) - every register of the compiled map walked through the decode (reset value,
+read-back of its rw bits, SLVERR on read-only ones, DECERR on every unmapped offset); read/write/strobes
+of every RW register, SLVERR on read-only registers and on writes while busy (STATUS.REFUSED), the
+one-cycle start pulse, DONE and the error bits from the sequencer, write-1-to-clear, the interrupt;
+AXI-Lite channel pauses."""
 
 from __future__ import annotations
 
@@ -95,6 +97,40 @@ async def run_test_registers(dut, pauses):
     await ClockCycles(dut.clk, 2)
     assert tb.starts == 1 and int(dut.alg.value) == 1
     assert await tb.rd("CTRL") == regmap.bit("CTRL", "ALG") | regmap.bit("CTRL", "IRQ_EN")
+
+
+@cocotb.test()
+async def run_test_every_register_of_the_map(dut):
+    """Register by register, from the SystemRDL map alone: what a driver written from the C header
+    or the IP-XACT file would see. Idle, so no write is refused for being busy."""
+    tb = TB(dut)
+    await tb.reset()
+    for r in regmap.registers():
+        # after reset: every bit with a reset value in the map has it (the others come from the IP)
+        known = sum(f.mask for f in r.fields if f.reset is not None) if r.fields else \
+            (0xFFFFFFFF if r.reset is not None else 0)
+        want = sum(f.reset << f.lsb for f in r.fields if f.reset is not None) if r.fields else (r.reset or 0)
+        before = await tb.rd(r.name)
+        assert before & known == want, f"{r.name}: reset {before:#x}, map says {want:#x} over {known:#x}"
+    for r in regmap.registers():
+        before = await tb.rd(r.name)
+        # all ones (every bit of the mask, exactly), then a random word
+        for v in (0xFFFFFFFF, int(tb.rng.integers(0, 1 << 32))):
+            resp = await tb.wr(r.name, v)
+            if not r.writable:
+                assert resp == AxiResp.SLVERR, r.name
+                assert await tb.rd(r.name) == before, r.name
+                continue
+            assert resp == AxiResp.OKAY, r.name
+            # rw bits read back; wo bits read 0; w1c bits (0 after reset, the sequencer idle) stay 0
+            got = await tb.rd(r.name)
+            assert got == v & r.write_mask, f"{r.name}: wrote {v:#x}, read {got:#x}, map's rw bits {r.write_mask:#x}"
+    mapped = {r.offset for r in regmap.registers()}
+    for off in range(0, 1 << regmap.addr_width(), 4):
+        if off not in mapped:
+            assert (await tb.axil.read(off, 4)).resp == AxiResp.DECERR, hex(off)
+            assert (await tb.axil.write(off, bytes(4))).resp == AxiResp.DECERR, hex(off)
+    assert await tb.rd("STATUS") & regmap.bit("STATUS", "REFUSED") == 0
 
 
 @cocotb.test()
