@@ -202,6 +202,10 @@ def cmd_spec(args) -> int:
             return 1
         outputs.line(f"{args.check_docs}: derived-format table matches spec.json")
         return 0
+    if args.c_presets:
+        from .hw import psref
+        sys.stdout.write(psref.c_presets())
+        return 0
     if args.regs_write or args.regs_html or args.regs_h or args.regs_ipxact:
         from .hw import regsgen
         if args.regs_write:
@@ -365,6 +369,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--regs-write", action="store_true",
                    help="rewrite every committed file generated from rtl/kmem_regs.rdl")
     g.add_argument("--regs-html", metavar="DIR", help="PeakRDL-html register documentation into DIR")
+    g.add_argument("--c-presets", action="store_true",
+                   help="the presets for the C PS reference (sw/include/game_presets.h)")
     g.add_argument("--json", metavar="PRESET", help="all fields of a preset as JSON")
     g.add_argument("--check-docs", metavar="FILE", help="fail if FILE lacks the current table")
     s.set_defaults(func=cmd_spec)
