@@ -202,9 +202,9 @@ def cmd_spec(args) -> int:
             return 1
         outputs.line(f"{args.check_docs}: derived-format table matches spec.json")
         return 0
-    if args.c_presets:
-        from .hw import psref
-        sys.stdout.write(psref.c_presets())
+    if args.c_presets or args.core:
+        from .hw import coregen, psref
+        sys.stdout.write(psref.c_presets() if args.c_presets else coregen.core_text())
         return 0
     if args.regs_write or args.regs_html or args.regs_h or args.regs_ipxact:
         from .hw import regsgen
@@ -369,6 +369,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--regs-write", action="store_true",
                    help="rewrite every committed file generated from rtl/kmem_regs.rdl")
     g.add_argument("--regs-html", metavar="DIR", help="PeakRDL-html register documentation into DIR")
+    g.add_argument("--core", action="store_true", help="the FuseSoC core file (game.core)")
     g.add_argument("--c-presets", action="store_true",
                    help="the presets for the C PS reference (sw/include/game_presets.h)")
     g.add_argument("--json", metavar="PRESET", help="all fields of a preset as JSON")

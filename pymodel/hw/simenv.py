@@ -195,8 +195,8 @@ def run_cocotb(*, sim: str, toplevel: str, test_module: str, test_dir: Path, par
 
     ``seed`` defaults to $GAME_SEED (replay a logged run), else cocotb picks one and logs it.
     WAVES=1 in the environment dumps waveforms (FST on Verilator, the simulator's default on
-    Icarus). ``extra_env`` reaches the test process; ``build_tag`` separates build folders of runs
-    that may overlap with the same parameters. Fails (AssertionError) unless at least one test ran
+    Icarus). ``extra_env`` reaches the test process; ``build_tag`` (default $GAME_BUILD_TAG) separates
+    build folders of runs that may overlap with the same parameters. Fails (AssertionError) unless at least one test ran
     and none failed.
     """
     if sim not in SIMS:
@@ -205,6 +205,7 @@ def run_cocotb(*, sim: str, toplevel: str, test_module: str, test_dir: Path, par
     from cocotb_tools.runner import get_results, get_runner
 
     parameters = dict(parameters or {})
+    build_tag = build_tag or os.environ.get("GAME_BUILD_TAG", "")  # a caller running beside pytest -n (FuseSoC)
     if seed is None and os.environ.get("GAME_SEED"):
         seed = int(os.environ["GAME_SEED"])
     waves = os.environ.get("WAVES", "0") not in ("", "0")
