@@ -67,36 +67,57 @@ def _shared_data(what: str, rel: str, needs: str) -> Path:
 def cmd_fit(args) -> int:
     from tqdm import tqdm
 
-    from . import mapping
-
-    outputs.preflight(args.out, args.report, args.plot)
-    pts = mapping.load_points(args.input, args.scene, args.n, args.seed, args.camera, args.drop_invalid,
-                              args.max_depth, args.skip_bad_rows)
+    from . import api, mapping
     from .core import converge
 
+    if args.mesh:
+        from .apps import mesh
+
+        mesh.check_mesh_path(args.mesh)
+    outputs.preflight(args.out, args.report, args.plot, args.mesh)
+    pts = mapping.load_points(args.input, args.scene, args.n, args.seed, args.camera, args.drop_invalid,
+                              args.max_depth, args.skip_bad_rows)
     tol = converge.DEFAULT_TOL if args.tol == -1.0 else args.tol
-    s = mapping.FitSettings(k=args.k, backend=args.backend, preset=args.preset, km_iters=args.km_iters,
-                            em_iters=args.em_iters, tol=tol, init=args.init, seed=args.seed,
-                            var_floor=args.var_floor, sim=args.sim, k_max=args.k_max, clock_mhz=args.clock_mhz)
-    s.validate(pts.shape[0])
     bar = tqdm(total=args.km_iters + args.em_iters, desc=f"{args.backend} K={args.k} N={pts.shape[0]}", unit="pass",
                disable=args.quiet or None)
     source = f"scene:{args.scene}" if args.scene else str(args.input)
     try:
-        res, report = mapping.fit_with_report(pts, s, source, progress=bar.update)
+        m = api.fit(pts, args.k, backend=args.backend, preset=args.preset, km_iters=args.km_iters,
+                    em_iters=args.em_iters, tol=tol, init=args.init, seed=args.seed, var_floor=args.var_floor,
+                    sim=args.sim, k_max=args.k_max, clock_mhz=args.clock_mhz, progress=bar.update, source=source)
     except RuntimeError as exc:  # the co-simulation failed or a pass differs from the model
         bar.close()
         outputs.note(str(exc))
         return 1
     bar.close()
+    report = m.report
     for w in report["warnings"]:
         outputs.warning(w)
     if args.strict and report["warnings"]:
         outputs.error(f"--strict: {len(report['warnings'])} warning(s); no output written")
         return 2
-    written = outputs.write_fit(res, pts, report, args.out, args.report, args.plot)
+    written = outputs.write_fit(m.result, pts, report, args.out, args.report, args.plot, args.mesh, args.mesh_sigma)
     if not args.quiet:
         outputs.print_fit(report, written)
+    return 0
+
+
+def cmd_view(args) -> int:
+    from .apps import io, mesh
+
+    p = io.read_gmm(args.map)
+    pts = io.load_cloud(args.points, drop_invalid=True) if args.points else None
+    mesh.up_vector(args.up)
+    if args.png or not mesh.has_display():
+        png = Path(args.png) if args.png else Path(args.map).with_suffix(".png")
+        outputs.preflight(png)
+        w, h = args.size
+        with io.Outputs([png]) as out:
+            out.file(png, lambda tmp: mesh.render_png(tmp, p, pts, args.sigma, (w, h), up=args.up))
+            written = out.commit()
+        outputs.line(f"wrote {written[0]} (offscreen rendering{'' if args.png else ': no display'})")
+        return 0
+    mesh.show(p, pts, args.sigma)
     return 0
 
 
@@ -353,8 +374,21 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--out", help="map file (.gmm, CSV); without it no map is written")
     f.add_argument("--report", help="JSON report")
     f.add_argument("--plot", help="PNG plot")
+    f.add_argument("--mesh", metavar="PLY", help="the components as ellipsoid meshes, coloured by weight (PLY)")
+    f.add_argument("--mesh-sigma", type=_positive_float, default=2.0, metavar="S",
+                   help="ellipsoid semi-axes in standard deviations (default 2: 74 %% of a component's mass)")
     f.add_argument("--quiet", action="store_true")
     f.set_defaults(func=cmd_fit)
+
+    v = sub.add_parser("view", help="look at a map in 3-D: an open3d window, or an offscreen PNG without a display")
+    v.add_argument("map", help="a .gmm map")
+    v.add_argument("points", nargs="?", help="the cloud to draw with it (.ply .pcd .xyz .pts)")
+    v.add_argument("--png", help="render offscreen to this PNG (default without a display: MAP with .png)")
+    v.add_argument("--up", default="z", help="the axis drawn upwards: x, y, z, -x, -y, -z (default z; the bunny: y, "
+                                             "a camera frame: -y)")
+    v.add_argument("--sigma", type=_positive_float, default=2.0, help="ellipsoid semi-axes in standard deviations")
+    v.add_argument("--size", type=_size, default=(1280, 960), metavar="WxH", help="image size (default 1280x960)")
+    v.set_defaults(func=cmd_view)
 
     s = sub.add_parser("spec", help="print the numeric spec (derived table, Verilog params, phi LUT)")
     g = s.add_mutually_exclusive_group()
@@ -502,11 +536,40 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WxH, e.g. 1280x960, got {text!r}") from None
+    if not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise argparse.ArgumentTypeError(f"width and height must be in 16..8192, got {text!r}")
+    return w, h
+
+
+def _float_or_none(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def _tol_alone(argv: list[str]) -> list[str]:
+    """`--tol` takes an optional value: `game fit --tol cloud.ply` would read the file name as it.
+    A --tol followed by something that is not a number gets no value (moved after that argument)."""
+    out = list(argv)
+    for i, a in enumerate(out[:-1]):
+        if a == "--tol" and not out[i + 1].startswith("-") and not _float_or_none(out[i + 1]):
+            out[i], out[i + 1] = out[i + 1], a
+            break
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Exit status: 0 success; 2 bad input or arguments (one line); 1 an internal error (one line, the
     traceback with --debug) or a failed co-simulation; 130 on Ctrl-C."""
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser().parse_args(_tol_alone(sys.argv[1:] if argv is None else argv))
     except SystemExit as exc:  # -h (0) or a bad argument (2, one line already printed)
         return int(exc.code or 0)
     try:

@@ -48,12 +48,23 @@ def load_points(input_path: str | None = None, scene: str | None = None, n: int 
                 raise InputError("--max-depth applies to depth images (.png with --camera), not to point clouds")
             pts = io.load_cloud(path, drop_invalid=drop_invalid, skip_bad_rows=skip_bad_rows)
         if n is not None:
-            before = pts.shape[0]
-            pts = io.voxel_downsample_to(pts, n)
-            if before > n and abs(pts.shape[0] - n) > N_TOLERANCE * n:
-                raise InputError(f"--n {n}: the voxel filter cannot bring this cloud of {before} points within "
-                                 f"{N_TOLERANCE:.0%} of {n} points; ask for more")
+            pts = filter_to(pts, n)
     return io.check_points(pts)
+
+
+def filter_to(pts: np.ndarray, n: int) -> np.ndarray:
+    """Voxel-filter a cloud to about ``n`` points (a cloud of at most n is returned as it is); a count
+    the voxel filter cannot come within 10 % of is an InputError."""
+    from .apps import io
+
+    if n < 1:
+        raise InputError(f"--n must be at least 1, got {n}")
+    before = pts.shape[0]
+    pts = io.voxel_downsample_to(pts, n)
+    if before > n and abs(pts.shape[0] - n) > N_TOLERANCE * n:
+        raise InputError(f"--n {n}: the voxel filter cannot bring this cloud of {before} points within "
+                         f"{N_TOLERANCE:.0%} of {n} points; ask for more")
+    return pts
 
 
 @dataclass

@@ -38,12 +38,12 @@ def preflight(*paths, dirs=()) -> None:
 
 
 def write_fit(res, points: np.ndarray, report: dict, out: str | None, report_path: str | None,
-              plot_path: str | None) -> list[str]:
-    """The map (.gmm), the JSON report and the plot, those asked for, all or none; returns what was
-    written."""
+              plot_path: str | None, mesh_path: str | None = None, mesh_sigma: float = 2.0) -> list[str]:
+    """The map (.gmm), the JSON report, the plot and the ellipsoid mesh (PLY), those asked for, all or
+    none; returns what was written."""
     from .apps.plot import plot_map
 
-    with io.Outputs([out, report_path, plot_path]) as batch:
+    with io.Outputs([out, report_path, plot_path, mesh_path]) as batch:
         if out:
             batch.text(out, io.gmm_text(res.params))
         if report_path:
@@ -52,6 +52,10 @@ def write_fit(res, points: np.ndarray, report: dict, out: str | None, report_pat
             title = (f"{report['input']}: {report['backend']} {report['preset']}, K={report['k']}, "
                      f"N={report['n_points']}")
             batch.file(plot_path, lambda tmp: plot_map(tmp, points, res.params, title=title))
+        if mesh_path:
+            from .apps import mesh
+
+            batch.file(mesh_path, lambda tmp: mesh.write_ply(tmp, res.params, mesh_sigma))
         return batch.commit()
 
 

@@ -79,5 +79,5 @@ def test_importing_a_layer_loads_nothing_above_it(layer, forbidden):
 
 def test_every_module_belongs_to_a_layer():
     top = {p.stem for p in PKG.glob("*.py")} - {"__init__"}
-    assert top == {"cli", "mapping", "outputs", "paths", "paper"}, f"unexpected top-level modules: {sorted(top)}"
+    assert top == {"api", "cli", "mapping", "outputs", "paths", "paper"}, f"unexpected top-level modules: {sorted(top)}"
     assert {p.name for p in PKG.iterdir() if p.is_dir() and (p / "__init__.py").exists()} == {"core", "apps", "hw"}
