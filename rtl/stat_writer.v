@@ -234,6 +234,10 @@ always @(posedge clk) begin
     end
 end
 
+`ifdef FORMAL_STAT_WRITER
+`include "stat_writer_props.vh"
+`endif
+
 endmodule
 
 `resetall

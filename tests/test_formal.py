@@ -1,5 +1,5 @@
-"""make formal's CI subset: the AXI-stream pipes and the AXI-Lite slave proven by k-induction, every
-cover statement reached, and each property mutation caught (pymodel/hw/formal.py)."""
+"""make formal's CI subset: the AXI-stream pipes, the AXI-Lite slave and the AXI4 write master proven
+by k-induction, every cover statement reached, and each property mutation caught (pymodel/hw/formal.py)."""
 
 from __future__ import annotations
 

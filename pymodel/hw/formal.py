@@ -31,7 +31,8 @@ ROOT = paths.REPO
 FORMAL = ROOT / "formal"
 
 # (sby file, quick): every job of make formal; --quick runs those marked True
-JOBS = [("axis_register.sby", True), ("axis_fifo.sby", True), ("kmem_regs.sby", True), ("axi_rd_dma.sby", False)]
+JOBS = [("axis_register.sby", True), ("axis_fifo.sby", True), ("kmem_regs.sby", True), ("axi_rd_dma.sby", False),
+        ("stat_writer.sby", True)]
 
 # (what, sby file, source, original text, mutated text, quick)
 MUTATIONS = [
@@ -52,6 +53,19 @@ MUTATIONS = [
      "wire [12:0] lim = 13'(MAX_BURST_LEN);", False),
     ("a burst requested without FIFO credit", "axi_rd_dma.sby", "axi_rd_dma.v",
      "             && credit_reg >= CW'(len);", "             && 1'b1;", False),
+    ("write burst ignores the 4 KiB boundary", "stat_writer.sby", "stat_writer.v",
+     "        lim = to_4k < 13'(MAX_BURST_LEN) ? to_4k : 13'(MAX_BURST_LEN);",
+     "        lim = 13'(MAX_BURST_LEN);", True),
+    ("AWVALID dropped before AWREADY", "stat_writer.sby", "stat_writer.v",
+     "    end else if (m_axi_awready) begin\n        awvalid_reg <= 1'b0;",
+     "    end else begin\n        awvalid_reg <= 1'b0;", False),
+    ("a word taken while the W beat is stalled", "stat_writer.sby", "stat_writer.v",
+     "assign s_axis_tready = active && (!beat_done || w_free);", "assign s_axis_tready = active;", False),
+    ("WLAST one beat late", "stat_writer.sby", "stat_writer.v",
+     "            wlast_reg <= w_burst_reg == 1;", "            wlast_reg <= w_burst_reg == 0;", False),
+    ("a write error response ignored", "stat_writer.sby", "stat_writer.v",
+     "    if (m_axi_bvalid && m_axi_bresp[1]) begin\n        err_reg <= 1'b1;",
+     "    if (m_axi_bvalid && m_axi_bresp[1]) begin\n        err_reg <= err_reg;", False),
 ]
 
 
