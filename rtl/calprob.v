@@ -208,6 +208,23 @@ endgenerate
 // the last ROM's second port: unused when N_LOOKUP is odd (otherwise PE K_MAX-1's last look-up)
 wire [PHI_BW-1:0] phi_unused = phi_data[2*N_ROM*PHI_BW-1 -: PHI_BW];
 
+`ifndef SYNTHESIS
+// The header's contracts, checked in simulation (docs/verification.md): parameters are written only
+// while no point is in the pipeline or entering it, and A_SHIFT holds while they are written.
+reg contract_wr_reg;
+reg [5:0] contract_a_shift_reg;
+always @(posedge clk) begin
+    contract_wr_reg <= param_wr_en && !rst;
+    contract_a_shift_reg <= a_shift;
+    if (!rst && param_wr_en && (valid_reg != {STAGES{1'b0}} || (s_axis_tvalid && advance))) begin
+        $fatal(1, "calprob: contract broken: a parameter written while a point is in the pipeline (%m)");
+    end
+    if (!rst && param_wr_en && contract_wr_reg && a_shift != contract_a_shift_reg) begin
+        $fatal(1, "calprob: contract broken: A_SHIFT changed while the parameters were written (%m)");
+    end
+end
+`endif
+
 endmodule
 
 `resetall

@@ -145,6 +145,32 @@ collect_stat #(
 wire unused = &{1'b0, pf_last_unused};
 // verilator lint_on UNUSED
 
+`ifndef SYNTHESIS
+// The header's contract, checked in simulation (docs/verification.md): from the first point of a
+// pass taken to its last statistics word taken, the settings hold and no parameter is written.
+wire [KW+18:0] contract_settings = {alg, k_active, g_shift, a_shift, km_shift};
+reg [KW+18:0] contract_settings_reg;
+reg contract_in_pass_reg;
+always @(posedge clk) begin
+    contract_settings_reg <= contract_settings;
+    if (s_axis_tvalid && s_axis_tready) begin
+        contract_in_pass_reg <= 1'b1;
+    end
+    if (m_axis_tvalid && m_axis_tready && m_axis_tlast) begin
+        contract_in_pass_reg <= 1'b0;
+    end
+    if (!rst && contract_in_pass_reg && contract_settings != contract_settings_reg) begin
+        $fatal(1, "kmem_core: contract broken: a pass setting changed while the pass was in flight (%m)");
+    end
+    if (!rst && contract_in_pass_reg && param_wr_en) begin
+        $fatal(1, "kmem_core: contract broken: a parameter written while a pass was in flight (%m)");
+    end
+    if (rst) begin
+        contract_in_pass_reg <= 1'b0;
+    end
+end
+`endif
+
 endmodule
 
 `resetall

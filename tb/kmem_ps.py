@@ -15,6 +15,7 @@ import logging
 from dataclasses import dataclass
 
 import cocotb
+import fcov
 import numpy as np
 from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge, with_timeout
@@ -143,6 +144,7 @@ class KmemPS:
         if gen:
             self.axi.read_if.r_channel.set_pause_generator(gen())
             self.axi.write_if.b_channel.set_pause_generator(gen())
+            fcov.sample_stall(["axi_r", "axi_b"])
 
     def set_memory_backpressure(self, gen=None) -> None:
         """Memory-side backpressure: ready low on AR, AW and W."""
@@ -150,12 +152,14 @@ class KmemPS:
             self.axi.read_if.ar_channel.set_pause_generator(gen())
             self.axi.write_if.aw_channel.set_pause_generator(gen())
             self.axi.write_if.w_channel.set_pause_generator(gen())
+            fcov.sample_stall(["axi_ar", "axi_aw", "axi_w"])
 
     def set_register_pauses(self, gen=None) -> None:
         if gen:
             for ch in (self.axil.write_if.aw_channel, self.axil.write_if.w_channel, self.axil.write_if.b_channel,
                        self.axil.read_if.ar_channel, self.axil.read_if.r_channel):
                 ch.set_pause_generator(gen())
+            fcov.sample_stall(["axil"])
 
     async def reset(self, cycles: int = 4) -> None:
         self.dut.rst.value = 1
@@ -172,7 +176,10 @@ class KmemPS:
         r = await self.axil.read(regmap.offset(name), 4)
         if r.resp != AxiResp.OKAY:
             raise AssertionError(f"read of {name} answered {r.resp.name}")
-        return int.from_bytes(r.data, "little")
+        value = int.from_bytes(r.data, "little")
+        if name == "STATUS":
+            fcov.sample_status(value)
+        return value
 
     async def write_regs(self, **values) -> None:
         for name, v in values.items():
@@ -261,7 +268,9 @@ class KmemPS:
         cycles = await self.read_reg("CYCLES")
         dropped = await self.read_reg("DROPPED")
         ok = not status & ERR_MASK
-        return PassResult(status, cycles, dropped, self.read_stats(k) if ok else None)
+        stats = self.read_stats(k) if ok else None
+        fcov.sample_pass(self.pr, z, fp, alg, self.k_max, stats, dropped)
+        return PassResult(status, cycles, dropped, stats)
 
 
 def model_stats(pr, z, fp, alg) -> ip.Stats:

@@ -26,6 +26,10 @@ PCH_FIX = "CFG_CXXFLAGS_PCH_I=-include"
 # Fast Verilator builds: the runner's defaults are several times slower in simulation.
 VERILATOR_BUILD_ARGS = ["-O3", "--x-assign", "fast", "--x-initial", "fast"]
 VERILATOR_MIN = (5, 36)
+# `make coverage` (pymodel/hw/coverage.py) sets this to a folder: Verilator builds then carry line and
+# toggle coverage (in their own build folders) and every run writes its coverage.dat there
+COVERAGE_ENV = "GAME_COVERAGE_DIR"
+COVERAGE_ARGS = ["--coverage-line", "--coverage-toggle"]
 
 
 def verilator_root() -> Path:
@@ -206,12 +210,23 @@ def run_cocotb(*, sim: str, toplevel: str, test_module: str, test_dir: Path, par
 
     parameters = dict(parameters or {})
     build_tag = build_tag or os.environ.get("GAME_BUILD_TAG", "")  # a caller running beside pytest -n (FuseSoC)
+    cov_dir = os.environ.get(COVERAGE_ENV) if sim == "verilator" else None
+    if cov_dir:
+        build_tag = "cov-" + build_tag
     if seed is None and os.environ.get("GAME_SEED"):
         seed = int(os.environ["GAME_SEED"])
     waves = os.environ.get("WAVES", "0") not in ("", "0")
     runner = get_runner(sim)
     build_dir = Path(test_dir) / "sim_build" / (build_tag + case_name(sim, parameters) + ("-waves" if waves else ""))
     build_args = list(VERILATOR_BUILD_ARGS) + list(verilator_args or []) if sim == "verilator" else []
+    plusargs = []
+    if cov_dir:
+        import uuid
+
+        build_args += COVERAGE_ARGS
+        Path(cov_dir).mkdir(parents=True, exist_ok=True)
+        dat = Path(cov_dir).resolve() / f"{toplevel}-{case_name(sim, parameters)}-{uuid.uuid4().hex[:8]}.dat"
+        plusargs = [f"+verilator+coverage+file+{dat}"]
     if sim == "verilator" and waves:
         build_args += ["--trace-fst", "--trace-structs"]
     srcs = list(sources or [RTL / f"{toplevel}.v"])
@@ -225,7 +240,7 @@ def run_cocotb(*, sim: str, toplevel: str, test_module: str, test_dir: Path, par
     try:
         results = runner.test(hdl_toplevel=toplevel, test_module=test_module, test_dir=test_dir,
                               build_dir=build_dir, extra_env=env, testcase=testcase, seed=seed, waves=waves,
-                              results_xml=str(results_xml))
+                              results_xml=str(results_xml), plusargs=plusargs)
     except SystemExit as e:  # the runner exits when a test fails
         raise AssertionError(f"cocotb tests failed (exit {e.code}); see {results_xml}") from None
     total, failed = get_results(results)

@@ -97,6 +97,11 @@ async def run_test_registers(dut, pauses):
     await ClockCycles(dut.clk, 2)
     assert tb.starts == 1 and int(dut.alg.value) == 1
     assert await tb.rd("CTRL") == regmap.bit("CTRL", "ALG") | regmap.bit("CTRL", "IRQ_EN")
+    # CTRL's fields live in byte 0: a write that strobes only byte 1 changes nothing and starts nothing
+    assert await tb.wr("CTRL", 0xFF00 | regmap.bit("CTRL", "START"), strb_bytes=(1, 2)) == AxiResp.OKAY
+    await ClockCycles(dut.clk, 2)
+    assert tb.starts == 1
+    assert await tb.rd("CTRL") == regmap.bit("CTRL", "ALG") | regmap.bit("CTRL", "IRQ_EN")
 
 
 @cocotb.test()

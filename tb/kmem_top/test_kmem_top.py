@@ -15,6 +15,7 @@ import os
 from pathlib import Path
 
 import cocotb
+import numpy as np
 import pytest
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiResp
@@ -221,7 +222,7 @@ async def run_test_throughput(dut):
     """Memory at full rate: one point per clock, a pass within N + 9 K + L cycles (CYCLES register and
     the testbench's own count from the START write to the interrupt), several reads outstanding."""
     k_max = int(dut.K_MAX.value)
-    n = 3000
+    n = 5000  # more than 4096 points: a "large N" pass of the functional coverage (tb/fcov.py)
     tb, fp, z = setup(dut, n, k_max)
     await tb.reset()
     ar = {"out": 0, "max": 0}
@@ -258,6 +259,29 @@ async def run_test_throughput(dut):
 
 
 @cocotb.test()
+async def run_test_kmeans_ties(dut):
+    """K-means ties: two centres at the same place and points exactly midway between two others; every
+    tied point goes to the lowest index (docs/numerics.md section 5), as in the model."""
+    k_max = int(dut.K_MAX.value)
+    tb = TB(dut)
+    k = max(2, k_max)
+    fp = random_params(tb.pr, tb.rng, k)
+    lo, hi = -(1 << (tb.pr.bw_mu - 2)), (1 << (tb.pr.bw_mu - 2)) - 1
+    fp.mu[:] = tb.rng.integers(lo, hi, (k, 3))
+    fp.mu[0, :] &= ~1  # even coordinates: the midpoint of centres 0 and 1 is a grid point
+    fp.mu[1, :] = fp.mu[0, :] + 2 * tb.rng.integers(-3, 4, 3)
+    if k > 2:
+        fp.mu[2] = fp.mu[1]  # a duplicated centre: every point nearest to it ties
+    z_mid = (((fp.mu[0] + fp.mu[1]) // 2) << tb.pr.sh_mu)[None, :].repeat(8, axis=0)
+    z = np.concatenate([z_mid, random_points(tb.pr, tb.rng, 120, fp)])
+    d = np.sort(ip.calprob_km(tb.pr, z, fp.mu, fp.km_shift), axis=1)
+    assert np.any(d[:, 0] == d[:, 1]), "the test set has no tie"
+    tb.place(z.shape[0], k)
+    await tb.reset()
+    await tb.checked_pass(z, fp, 1, "K-means with ties")
+
+
+@cocotb.test()
 async def run_test_random(dut):
     """Random K, N, mode and pauses, passes back to back, the schedule logged by the seed."""
     k_max = int(dut.K_MAX.value)
@@ -278,10 +302,19 @@ async def run_test_random(dut):
 
 
 CASES = [("exp5", 8, 128), ("exp2", 4, 128), ("exp5", 4, 256)]
+# the other presets through the whole IP (their datapath modules are tested at every preset; here the
+# register file, GetData's packing and the statistics writer at their widths), on Icarus alone
+OTHER_PRESETS = [("exp3", 2, 128), ("exp4", 2, 128), ("exp6", 2, 128)]
 
 
 @pytest.mark.parametrize("preset,k_max,width", CASES, ids=lambda v: str(v))
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_kmem_top(sim, preset, k_max, width, monkeypatch):
     run_module(sim, "kmem_top", HERE, preset=preset, k_max=k_max, monkeypatch=monkeypatch,
+               parameters={"DATA_WIDTH": width})
+
+
+@pytest.mark.parametrize("preset,k_max,width", OTHER_PRESETS, ids=lambda v: str(v))
+def test_kmem_top_other_presets(preset, k_max, width, monkeypatch):
+    run_module("icarus", "kmem_top", HERE, preset=preset, k_max=k_max, monkeypatch=monkeypatch,
                parameters={"DATA_WIDTH": width})
