@@ -25,6 +25,6 @@ def test_contract_check_fires(sim, top, case, message, monkeypatch, capfd):
     with pytest.raises((AssertionError, RuntimeError)):  # the cocotb case failed, or $fatal ended the simulator
         run_cocotb(sim=sim, toplevel=top, test_module="contract_cases", test_dir=TB / "contracts",
                    parameters=spec.rtl_parameters(top, "exp5", 2), sources=rtl_sources(top),
-                   extra_env={"CONTRACT_CASE": case}, build_tag=f"{top}-")
+                   extra_env={"CONTRACT_CASE": case}, build_tag=f"{top}-{case}-")  # a build per case: -n safe
     out = capfd.readouterr()
     assert f"contract broken: {message}" in out.out + out.err

@@ -15,6 +15,7 @@ import os
 from pathlib import Path
 
 import cocotb
+import fcov
 import numpy as np
 import pytest
 from cocotb.triggers import ClockCycles, RisingEdge
@@ -253,7 +254,9 @@ async def run_test_throughput(dut):
                       edges, bound)
         assert cycles <= bound, f"CYCLES {cycles} > bound {bound}"
         assert 0 <= edges - cycles <= 4, f"CYCLES {cycles} does not cover START..irq ({edges} edges)"
-        assert_stats_equal(tb.read_stats(k_max), model_stats(tb.pr, z, fp, alg), "throughput pass")
+        st = tb.read_stats(k_max)
+        assert_stats_equal(st, model_stats(tb.pr, z, fp, alg), "throughput pass")
+        fcov.sample_pass(tb.pr, z, fp, alg, k_max, st, st.dropped)  # this pass bypasses run_pass
     mon.cancel()
     assert ar["max"] >= 2, f"at most {ar['max']} read burst(s) outstanding"
 
