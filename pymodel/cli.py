@@ -546,7 +546,7 @@ def _size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def _float_or_none(text: str) -> bool:
+def _is_number(text: str) -> bool:
     try:
         float(text)
         return True
@@ -559,7 +559,7 @@ def _tol_alone(argv: list[str]) -> list[str]:
     A --tol followed by something that is not a number gets no value (moved after that argument)."""
     out = list(argv)
     for i, a in enumerate(out[:-1]):
-        if a == "--tol" and not out[i + 1].startswith("-") and not _float_or_none(out[i + 1]):
+        if a == "--tol" and not out[i + 1].startswith("-") and not _is_number(out[i + 1]):
             out[i], out[i + 1] = out[i + 1], a
             break
     return out
