@@ -1643,103 +1643,103 @@
   </ipxact:model>
   <ipxact:description>GAME KmEM IP: K-means and EM passes of a Gaussian-mixture map over a point cloud in DDR (docs/registers.md, docs/numerics.md).</ipxact:description>
   <ipxact:parameters>
-    <ipxact:parameter parameterId="K_MAX" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="K_MAX" resolve="user" type="longint">
       <ipxact:name>K_MAX</ipxact:name>
       <ipxact:value>4</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="BW_Z" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="BW_Z" resolve="user" type="longint">
       <ipxact:name>BW_Z</ipxact:name>
       <ipxact:value>8</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="BW_MU" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="BW_MU" resolve="user" type="longint">
       <ipxact:name>BW_MU</ipxact:name>
       <ipxact:value>8</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="BW_RSTD" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="BW_RSTD" resolve="user" type="longint">
       <ipxact:name>BW_RSTD</ipxact:name>
       <ipxact:value>8</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="BW_PI" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="BW_PI" resolve="user" type="longint">
       <ipxact:name>BW_PI</ipxact:name>
       <ipxact:value>8</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="BW_G" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="BW_G" resolve="user" type="longint">
       <ipxact:name>BW_G</ipxact:name>
       <ipxact:value>16</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="BW_DIST" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="BW_DIST" resolve="user" type="longint">
       <ipxact:name>BW_DIST</ipxact:name>
       <ipxact:value>20</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="BW_L" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="BW_L" resolve="user" type="longint">
       <ipxact:name>BW_L</ipxact:name>
       <ipxact:value>11</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="BW_R" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="BW_R" resolve="user" type="longint">
       <ipxact:name>BW_R</ipxact:name>
       <ipxact:value>8</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="BW_S" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="BW_S" resolve="user" type="longint">
       <ipxact:name>BW_S</ipxact:name>
       <ipxact:value>24</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="SH_MU" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="SH_MU" resolve="user" type="longint">
       <ipxact:name>SH_MU</ipxact:name>
       <ipxact:value>0</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="SH_U" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="SH_U" resolve="user" type="longint">
       <ipxact:name>SH_U</ipxact:name>
       <ipxact:value>-4</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="SH_LUT" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="SH_LUT" resolve="user" type="longint">
       <ipxact:name>SH_LUT</ipxact:name>
       <ipxact:value>5</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="SH_A_MAX" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="SH_A_MAX" resolve="user" type="longint">
       <ipxact:name>SH_A_MAX</ipxact:name>
       <ipxact:value>0</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="SH_TAU" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="SH_TAU" resolve="user" type="longint">
       <ipxact:name>SH_TAU</ipxact:name>
       <ipxact:value>0</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="ACC_ETA" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="ACC_ETA" resolve="user" type="longint">
       <ipxact:name>ACC_ETA</ipxact:name>
       <ipxact:value>28</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="ACC_RHO" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="ACC_RHO" resolve="user" type="longint">
       <ipxact:name>ACC_RHO</ipxact:name>
       <ipxact:value>36</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="ACC_TAU" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="ACC_TAU" resolve="user" type="longint">
       <ipxact:name>ACC_TAU</ipxact:name>
       <ipxact:value>42</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="LOG2_N_MAX" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="LOG2_N_MAX" resolve="user" type="longint">
       <ipxact:name>LOG2_N_MAX</ipxact:name>
       <ipxact:value>20</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="DATA_WIDTH" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="DATA_WIDTH" resolve="user" type="longint">
       <ipxact:name>DATA_WIDTH</ipxact:name>
       <ipxact:value>128</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="ADDR_WIDTH" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="ADDR_WIDTH" resolve="user" type="longint">
       <ipxact:name>ADDR_WIDTH</ipxact:name>
       <ipxact:value>40</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="ID_WIDTH" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="ID_WIDTH" resolve="user" type="longint">
       <ipxact:name>ID_WIDTH</ipxact:name>
       <ipxact:value>1</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="MAX_BURST_LEN" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="MAX_BURST_LEN" resolve="user" type="longint">
       <ipxact:name>MAX_BURST_LEN</ipxact:name>
       <ipxact:value>64</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="RD_FIFO_DEPTH" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="RD_FIFO_DEPTH" resolve="user" type="longint">
       <ipxact:name>RD_FIFO_DEPTH</ipxact:name>
       <ipxact:value>256</ipxact:value>
     </ipxact:parameter>
-    <ipxact:parameter parameterId="AXIL_ADDR_WIDTH" resolve="user" parameterType="longint">
+    <ipxact:parameter parameterId="AXIL_ADDR_WIDTH" resolve="user" type="longint">
       <ipxact:name>AXIL_ADDR_WIDTH</ipxact:name>
       <ipxact:value>8</ipxact:value>
     </ipxact:parameter>

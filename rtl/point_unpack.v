@@ -80,7 +80,7 @@ wire [RW-1:0] rec = s_axis_tdata[lane_reg * RW +: RW];
 
 always @(posedge clk) begin
     if (take) begin
-        m_data_reg <= {rec[0 +: BW_Z], rec[8*EB +: BW_Z], rec[2*8*EB +: BW_Z]};
+        m_data_reg <= {rec[2*8*EB +: BW_Z], rec[8*EB +: BW_Z], rec[0 +: BW_Z]};
         m_last_reg <= left_reg == 1;
         m_valid_reg <= 1'b1;
         left_reg <= left_reg - 1'b1;

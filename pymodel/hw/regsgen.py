@@ -177,7 +177,7 @@ def ipxact() -> str:
                              "in DDR (docs/registers.md, docs/numerics.md).")
     ps = _el(comp, "parameters")
     for p in params:
-        par = _el(ps, "parameter", parameterId=p.name, resolve="user", parameterType="longint")
+        par = _el(ps, "parameter", parameterId=p.name, resolve="user", type="longint")
         _el(par, "name", p.name)
         _el(par, "value", p.value)
     ET.indent(tree, space="  ")
