@@ -128,8 +128,7 @@ def render_png(path: str | os.PathLike, p: Params, points: np.ndarray | None = N
     if points is not None:
         pts = np.asarray(points, np.float64)
         pts = pts[:: max(1, pts.shape[0] // max_points)]
-        pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
-        pc.paint_uniform_color([0.35, 0.35, 0.35])
+        pc = _grey_cloud(pts)
         unlit = rendering.MaterialRecord()
         unlit.shader = "defaultUnlit"
         unlit.point_size = 2.0
@@ -148,6 +147,15 @@ def render_png(path: str | os.PathLike, p: Params, points: np.ndarray | None = N
     return path
 
 
+def _grey_cloud(points):
+    """The cloud drawn under the ellipsoids (render and window alike)."""
+    import open3d as o3d
+
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
+    pc.paint_uniform_color([0.35, 0.35, 0.35])
+    return pc
+
+
 def has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
@@ -158,7 +166,6 @@ def show(p: Params, points: np.ndarray | None = None, sigma: float = 2.0) -> Non
 
     geoms = [ellipsoids(p, sigma)]
     if points is not None:
-        pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
-        pc.paint_uniform_color([0.35, 0.35, 0.35])
+        pc = _grey_cloud(points)
         geoms.append(pc)
     o3d.visualization.draw_geometries(geoms, window_name="GAME map")

@@ -73,16 +73,23 @@ def _access(node) -> str:
 
 
 @lru_cache(maxsize=1)
-def _compiled():
-    """(addr_width, tuple of Register) from the RDL file."""
+def rdl_root():
+    """The elaborated SystemRDL model of the RDL file (systemrdl-compiler's RootNode), compiled once;
+    pymodel.hw.regsgen hands it to the PeakRDL exporters."""
     from systemrdl import RDLCompileError, RDLCompiler
 
     rdlc = RDLCompiler()
     try:
         rdlc.compile_file(str(RDL))
-        top = rdlc.elaborate().top
+        return rdlc.elaborate()
     except RDLCompileError as e:
         raise ValueError(f"{RDL}: SystemRDL compile error (messages above)") from e
+
+
+@lru_cache(maxsize=1)
+def _compiled():
+    """(addr_width, tuple of Register) from the RDL file."""
+    top = rdl_root().top
     regs = []
     for r in top.registers():
         fields = tuple(Field(f.inst_name, f.lsb, f.width, _access(f), f.get_property("desc") or "",

@@ -6,7 +6,7 @@ in, so the .sby file and the sources it names are copied there). A proof task ("
 statement. Each MUTATION breaks one rule of an interface in a copy of the RTL; the proof of that
 interface must then FAIL (a property that no bug can break is not evidence).
 
-    python -m pymodel.hw.formal [--quick] [--only TEXT] [--out-dir out/formal]
+    python -m pymodel.hw.formal [--quick] [--only TEXT] [--bmc-depth N] [--timeout S] [--out-dir out/formal]
 
 --quick runs the jobs and mutations marked quick (the CI subset, a few seconds each). Prints one
 line per run and writes out/formal/summary.json; exits 1 if a proof fails, a cover is unreached or
@@ -85,7 +85,8 @@ def _files(sby: Path) -> list[Path]:
             if line.strip()]
 
 
-def stage(sby_name: str, where: Path, mutate: tuple[str, str, str] | None = None) -> Path:
+def stage(sby_name: str, where: Path, mutate: tuple[str, str, str] | None = None,
+          bmc_depth: int | None = None) -> Path:
     """Copy the .sby file and its sources into ``where`` (flat, as [files] names them relative)."""
     if where.exists():
         shutil.rmtree(where)
@@ -101,6 +102,8 @@ def stage(sby_name: str, where: Path, mutate: tuple[str, str, str] | None = None
             raise SystemExit(f"formal: mutation text not found in {src} (stale mutation)")
         (where / src).write_text(t.replace(old, new, 1))
     text = sby.read_text()
+    if bmc_depth is not None:  # a deeper (or shallower) bounded check than the file's
+        text = re.sub(r"^bmc: depth \d+", f"bmc: depth {bmc_depth}", text, flags=re.M)
     text = re.sub(r"^\[files\]\n.*?(?=^\[|\Z)", "[files]\n" + "".join(f"{f.name}\n" for f in files), text,
                   flags=re.S | re.M)
     (where / sby.name).write_text(text)
@@ -141,6 +144,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="the CI subset")
     ap.add_argument("--only", default="", help="jobs and mutations whose name contains TEXT")
     ap.add_argument("--out-dir", default=str(ROOT / "out" / "formal"))
+    ap.add_argument("--bmc-depth", type=int, default=None,
+                    help="override the depth of the bounded (bmc) tasks, e.g. 24 for axi_rd_dma")
+    ap.add_argument("--timeout", type=int, default=1800, help="seconds per job (default 1800)")
     args = ap.parse_args(argv)
     out = Path(args.out_dir)
     failed = 0
@@ -148,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     for sby_name, quick in JOBS:
         if (args.quick and not quick) or args.only not in sby_name:
             continue
-        res = run_sby(stage(sby_name, out / Path(sby_name).stem))
+        res = run_sby(stage(sby_name, out / Path(sby_name).stem, bmc_depth=args.bmc_depth), timeout=args.timeout)
         summary["jobs"][sby_name] = res
         for task, r in res.items():
             ok = r["status"] == "PASS"
@@ -160,8 +166,8 @@ def main(argv: list[str] | None = None) -> int:
         if (args.quick and not quick) or (args.only not in what and args.only not in sby_name):
             continue
         proof_task = "bmc" if "\nbmc\n" in (FORMAL / sby_name).read_text() else "prove"
-        res = run_sby(stage(sby_name, out / "mutations" / re.sub(r"\W+", "_", what), (src, old, new)),
-                      [proof_task])
+        res = run_sby(stage(sby_name, out / "mutations" / re.sub(r"\W+", "_", what), (src, old, new),
+                            bmc_depth=args.bmc_depth), [proof_task], timeout=args.timeout)
         status = res.get(proof_task, next(iter(res.values())))["status"]
         killed = status == "FAIL"
         failed += not killed

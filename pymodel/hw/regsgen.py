@@ -28,20 +28,12 @@ NS = "http://www.accellera.org/XMLSchema/IPXACT/1685-2014"
 VENDOR, LIBRARY = "game-gmm", "game"  # VLNV: the PyPI project name (no domain of our own)
 
 
-def _root():
-    from systemrdl import RDLCompiler
-
-    rdlc = RDLCompiler()
-    rdlc.compile_file(str(regmap.RDL))
-    return rdlc.elaborate()
-
-
 def c_header() -> str:
     from peakrdl_cheader.exporter import CHeaderExporter
 
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "kmem_regs.h"
-        CHeaderExporter().export(_root(), str(path))
+        CHeaderExporter().export(regmap.rdl_root(), str(path))
         body = path.read_text()
     extra = (f"// From rtl/kmem_regs.rdl by `game spec --regs-write` (PeakRDL-cheader): do not edit.\n"
              f"// AXI-Lite address bits: {regmap.addr_width()}; register offsets: KMEM_REGS_<NAME>_OFFSET below.\n")
@@ -137,7 +129,7 @@ def ipxact() -> str:
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "kmem_top.xml"
         IPXACTExporter(vendor=VENDOR, library=LIBRARY, version=str(regmap.ip_revision())).export(
-            _root(), str(path), component_name="kmem_top")
+            regmap.rdl_root(), str(path), component_name="kmem_top")
         ET.register_namespace("ipxact", NS)
         ET.register_namespace("xsi", "http://www.w3.org/2001/XMLSchema-instance")
         tree = ET.parse(path)
@@ -192,7 +184,7 @@ def html(out_dir: Path) -> Path:
     from peakrdl_html import HTMLExporter
 
     out_dir = Path(out_dir)
-    HTMLExporter().export(_root(), str(out_dir))
+    HTMLExporter().export(regmap.rdl_root(), str(out_dir))
     return out_dir / "index.html"
 
 
