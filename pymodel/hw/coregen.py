@@ -1,5 +1,5 @@
 """game.core, the FuseSoC (CAPI2) core file of the IP, generated from the project's own lists so that it
-cannot drift: the RTL files of each module (pymodel.hw.simenv.RTL_MODULES), kmem_top's parameters
+cannot drift: the RTL files of each module (pymodel.hw.simenv.rtl_sources), kmem_top's parameters
 (read from its header, pymodel.hw.regsgen.top_interface) and the modules with a cocotb testbench.
 
 Targets: ``default`` (the IP, for a user's own flow), ``lint`` (Verilator --lint-only -Wall with
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from ..paths import REPO, RTL, TB
 from .regsgen import top_interface
-from .simenv import RTL_MODULES
+from .simenv import rtl_sources
 
 CORE = REPO / "game.core"
 NAME = "game-gmm:game:kmem_top:0.1.0"
@@ -25,7 +25,7 @@ HOOK = 'exec sh "$FILES_ROOT/tb/fusesoc_sim.sh" {m}'
 
 
 def _modules_of(top: str) -> list[str]:
-    return list(RTL_MODULES.get(top, [top]))
+    return [src.stem for src in rtl_sources(top)]
 
 
 def _tb_modules() -> list[str]:
