@@ -21,7 +21,7 @@ JOBS ?= 2
 # Simulator environment exported by the helper (only once the venv exists).
 SIMENV = $(shell $(VPY) -m pymodel.hw.simenv --shell)
 
-.PHONY: help setup system-packages test sim lint run run-model regression fps synth bench clean distclean spec-check formal coverage
+.PHONY: help setup system-packages test sim lint run run-model regression fps synth timing bench clean distclean spec-check formal coverage
 
 help:
 	@echo "make setup   - install system packages (apt-get), the venv and pinned Python packages"
@@ -34,6 +34,7 @@ help:
 	@echo "make formal     - SymbiYosys proofs of the bus interfaces (formal/*.sby) and their mutations"
 	@echo "make coverage   - Verilator line and toggle coverage of rtl/ over the Verilator tests (out/coverage)"
 	@echo "make fps     - Table III (ms per pass, fps) from the co-simulation's cycle counts"
+	@echo "make timing  - timing proxies: ECP5 place-and-route fmax (core, IP, modules, reference) and UltraScale+ logic levels"
 	@echo "make bench   - timing benchmark: fixed-point model and float reference vs scikit-learn"
 	@echo "make synth   - Yosys synth_xilinx of the IP at K_MAX=128 (SYNTH_TOP=kmem_core, SYNTH_K=, SYNTH_PRESET=)"
 	@echo "make clean   - remove build and output folders"
@@ -113,6 +114,13 @@ SYNTH_K ?= 128
 SYNTH_PRESET ?= exp5
 synth: setup
 	$(VPY) -m pymodel.hw.synth --top $(SYNTH_TOP) --preset $(SYNTH_PRESET) --k $(SYNTH_K) --out-dir $(OUT)/synth
+
+# Two timing proxies (pymodel/hw/timing.py, docs/synthesis.md): ECP5 post-route fmax at TIMING_K_PNR and
+# UltraScale+ logic levels per module at TIMING_K_LEVELS
+TIMING_K_PNR ?= 2
+TIMING_K_LEVELS ?= 128
+timing: setup
+	$(VPY) -m pymodel.hw.timing --k-pnr $(TIMING_K_PNR) --k-levels $(TIMING_K_LEVELS) --out-dir $(OUT)/timing
 
 bench: setup
 	$(SIMENV) $(VENV)/bin/game bench --out $(OUT)/bench.json

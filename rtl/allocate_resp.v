@@ -19,8 +19,9 @@
  * Both trees run on every point; alg (held for a pass) picks the key and the result.
  * One point per clock; the pipeline advances when its output register is free
  * (backpressure stalls it, nothing is lost). tlast passes through.
- * Latency: LATENCY = LEVELS + 18 cycles, LEVELS = clog2(K_MAX): one input
- * register, LEVELS tree levels, 16 reciprocal stages, one output register.
+ * Latency: LATENCY = LEVELS + 20 cycles, LEVELS = clog2(K_MAX): one input
+ * register, LEVELS tree levels, 16 reciprocal stages, three output stages
+ * (product, shift, rounding: each within 8 logic levels, make timing).
  */
 module allocate_resp #
 (
@@ -221,7 +222,19 @@ wire        rq_live = rq_user[SIDE_W + IXW];
 wire unused = &{1'b0, rq_tlast_unused, rq_data[23:22]};
 // verilator lint_on UNUSED
 
-// ---------------------------------------------------------------- output: r
+// ---------------------------------------------------------------- output: r, in three stages
+// o1: the products g_k q (a DSP with its register) and the selects; o2: y_k = 2 g_k q >> r_shift, its
+// low BW_R + 1 bits and whether a higher bit is set; o3 (the output register):
+// r_k = sat((y_k + 1) >> 1) = sat(rnd(g_k q, r_shift)) (the identity of rtl/calprob_pe.v's stage 8).
+// The three move together when the output register is free (backpressure stalls them, as CalProb's).
+localparam BW_P = BW_G + 16;
+reg [K_MAX*BW_P-1:0] prod_q1;
+reg [K_MAX*(BW_R+1)-1:0] y_q2;
+reg [K_MAX-1:0] hi_q2;
+reg [5:0] r_shift_q1;
+reg [IXW-1:0] ix_q1, ix_q2;
+reg alg_q1, alg_q2, zero_q1, zero_q2, live_q1, live_q2, last_q1, last_q2;
+reg valid_q1, valid_q2;
 reg [K_MAX*BW_R-1:0] m_data_reg;
 reg m_valid_reg, m_last_reg, m_drop_reg;
 
@@ -231,20 +244,21 @@ assign m_axis_tuser = m_drop_reg;
 assign m_axis_tlast = m_last_reg;
 assign m_axis_tvalid = m_valid_reg;
 
-wire [5:0] r_shift = 6'd16 + {1'b0, rq_e} - 6'(BW_R);
-
 generate
     for (k = 0; k < K_MAX; k = k + 1) begin : gen_r
-        wire [BW_G+15:0] prod = rq_g[k*BW_G +: BW_G] * rq_q;
-        // round half up: add half of the shift's weight, then shift (r_shift >= 16 - BW_R >= 0)
-        wire [BW_G+16:0] rounded = ({1'b0, prod} + ((BW_G+17)'(1) << r_shift >> 1)) >> r_shift;
-        wire [BW_R-1:0] r_em = rounded > (BW_G+17)'(R_ONE) ? R_ONE : rounded[BW_R-1:0];
+        wire [BW_P:0] y_full = {prod_q1[k*BW_P +: BW_P], 1'b0} >> r_shift_q1;
+        wire [BW_R:0] y = y_q2[k*(BW_R+1) +: BW_R+1];
+        wire [BW_R:0] y_inc = y + (BW_R+1)'(1);
+        wire [BW_R-1:0] r_em = hi_q2[k] || y == {(BW_R+1){1'b1}} ? R_ONE : y_inc[BW_R:1];
         // K-means, and a far point in EM: everything to the winner of the comparator tree
-        wire [BW_R-1:0] r_one_hot = rq_ix == IXW'(k) ? R_ONE : {BW_R{1'b0}};
-        wire [BW_R-1:0] r_far = rq_live ? r_one_hot : {BW_R{1'b0}};
+        wire [BW_R-1:0] r_one_hot = ix_q2 == IXW'(k) ? R_ONE : {BW_R{1'b0}};
+        wire [BW_R-1:0] r_far = live_q2 ? r_one_hot : {BW_R{1'b0}};
         always @(posedge clk) begin
-            if (out_free && rq_valid) begin
-                m_data_reg[k*BW_R +: BW_R] <= alg ? r_one_hot : (rq_zero ? r_far : r_em);
+            if (out_free) begin
+                prod_q1[k*BW_P +: BW_P] <= rq_g[k*BW_G +: BW_G] * rq_q;
+                y_q2[k*(BW_R+1) +: BW_R+1] <= y_full[BW_R:0];
+                hi_q2[k] <= |(y_full >> (BW_R + 1));
+                m_data_reg[k*BW_R +: BW_R] <= alg_q2 ? r_one_hot : (zero_q2 ? r_far : r_em);
             end
         end
     end
@@ -252,13 +266,19 @@ endgenerate
 
 always @(posedge clk) begin
     if (out_free) begin
-        m_valid_reg <= rq_valid;
-        if (rq_valid) begin
-            m_last_reg <= rq_last;
-            m_drop_reg <= !alg && rq_zero;
-        end
+        // r_shift = 16 + e - BW_R >= 16 - BW_R >= 0
+        r_shift_q1 <= 6'd16 + {1'b0, rq_e} - 6'(BW_R);
+        {alg_q1, zero_q1, live_q1, ix_q1, last_q1} <= {alg, rq_zero, rq_live, rq_ix, rq_last};
+        {alg_q2, zero_q2, live_q2, ix_q2, last_q2} <= {alg_q1, zero_q1, live_q1, ix_q1, last_q1};
+        valid_q1 <= rq_valid;
+        valid_q2 <= valid_q1;
+        m_valid_reg <= valid_q2;
+        m_last_reg <= last_q2;
+        m_drop_reg <= !alg_q2 && zero_q2;
     end
     if (rst) begin
+        valid_q1 <= 1'b0;
+        valid_q2 <= 1'b0;
         m_valid_reg <= 1'b0;
         m_last_reg <= 1'b0;
         m_drop_reg <= 1'b0;

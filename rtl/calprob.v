@@ -13,7 +13,10 @@
  * rtl/phi_rom.v: one block RAM each), look-ups 2r and 2r + 1 on ROM r.
  * A = sat(rnd(w * rstd0 * rstd1 * rstd2, min(a_shift, SH_A_MAX)), 32) is formed
  * here when the parameters are written (param_wr_*), not per point, and stored
- * in the PE; a_shift (A_SHIFT) must be stable while they are written.
+ * in the PE; a_shift (A_SHIFT) must be stable while they are written. mu, rstd
+ * and w > 0 reach the PE on the write; A follows A_DELAY = 4 cycles later (its
+ * products, shift and rounding each get a register), which is in time: the
+ * first point after the write reads A at its stage 7.
  * In K-means mode axis j's squared difference is shifted left by 2 * km_shift[j]
  * (KM_SHIFT: every axis in the finest axis' unit, docs/numerics.md section 5).
  * Parameters may be written only while no point is in the pipeline (the core
@@ -21,8 +24,8 @@
  * ignores.
  * The pipeline advances when its output register is free (backpressure stalls
  * it, nothing is lost). tlast passes through.
- * Latency: 8 cycles (d; products; u and D; phi look-up; two Phi products; A*Phi;
- * g with its shift), from the input transfer to m_axis_tvalid.
+ * Latency: 9 cycles (d; products; u and D; phi look-up; two Phi products; A*Phi;
+ * its shift; g rounded and saturated), from the input transfer to m_axis_tvalid.
  */
 module calprob #
 (
@@ -99,7 +102,7 @@ localparam PHI_AW = 9;
 localparam PHI_BW = 16;
 localparam N_LOOKUP = 3 * K_MAX;
 localparam N_ROM = (N_LOOKUP + 1) / 2;
-localparam STAGES = 8;
+localparam STAGES = 9;
 
 initial begin
     if (K_MAX < 1) begin
@@ -134,12 +137,39 @@ always @(posedge clk) begin
     end
 end
 
-// amplitude of the parameters being written: the exact product, rounded by the A shift, saturated
-wire [BW_AF-1:0] a_full = BW_AF'(param_wr_w) * BW_AF'(param_wr_rstd[0 +: BW_RSTD])
-                        * BW_AF'(param_wr_rstd[BW_RSTD +: BW_RSTD]) * BW_AF'(param_wr_rstd[2*BW_RSTD +: BW_RSTD]);
+// amplitude of the parameters being written: the exact product, rounded by the A shift, saturated,
+// in four registered steps (A_DELAY): w r0 and r1 r2; their product; y = 2 a_full >> a_sh; A =
+// sat((y + 1) >> 1), which is sat(rnd(a_full, a_sh)) (the identity of rtl/calprob_pe.v's stage 8)
+localparam BW_W1 = BW_PI + BW_RSTD;
+localparam BW_W2 = 2 * BW_RSTD;
+reg [BW_W1-1:0] a_p01_q1;
+reg [BW_W2-1:0] a_p23_q1;
+reg [BW_AF-1:0] a_full_q2;
+reg [BW_A:0] a_y_q3;
+reg a_hi_q3;
+reg [BW_A-1:0] a_new_q4;
+reg [3:0] a_en_reg;
+reg [KIW-1:0] a_k_reg [0:3];
 wire [5:0] a_sh = a_shift > 6'(SH_A_MAX) ? 6'(SH_A_MAX) : a_shift;
-wire [BW_AF:0] a_rnd = ({1'b0, a_full} + ((BW_AF+1)'(1) << a_sh >> 1)) >> a_sh;
-wire [BW_A-1:0] a_new = a_rnd > (BW_AF+1)'({BW_A{1'b1}}) ? {BW_A{1'b1}} : a_rnd[BW_A-1:0];
+wire [BW_AF:0] a_y = {a_full_q2, 1'b0} >> a_sh;
+wire [BW_A:0] a_inc = a_y_q3 + (BW_A+1)'(1);
+
+always @(posedge clk) begin
+    a_p01_q1 <= BW_W1'(param_wr_w) * BW_W1'(param_wr_rstd[0 +: BW_RSTD]);
+    a_p23_q1 <= BW_W2'(param_wr_rstd[BW_RSTD +: BW_RSTD]) * BW_W2'(param_wr_rstd[2*BW_RSTD +: BW_RSTD]);
+    a_full_q2 <= BW_AF'(a_p01_q1) * BW_AF'(a_p23_q1);
+    a_y_q3 <= a_y[BW_A:0];
+    a_hi_q3 <= BW_AF > BW_A ? |(a_y >> (BW_A + 1)) : 1'b0;
+    a_new_q4 <= a_hi_q3 || a_y_q3 == {(BW_A+1){1'b1}} ? {BW_A{1'b1}} : a_inc[BW_A:1];
+    a_en_reg <= {a_en_reg[2:0], param_wr_en};
+    a_k_reg[0] <= param_wr_k;
+    a_k_reg[1] <= a_k_reg[0];
+    a_k_reg[2] <= a_k_reg[1];
+    a_k_reg[3] <= a_k_reg[2];
+    if (rst) begin
+        a_en_reg <= 4'd0;
+    end
+end
 
 // ---------------------------------------------------------------- processing elements
 wire [N_LOOKUP*PHI_AW-1:0] phi_addr;
@@ -173,7 +203,8 @@ generate
             .wr_mu(param_wr_mu),
             .wr_rstd(param_wr_rstd),
             .wr_live(param_wr_w != {BW_PI{1'b0}}),
-            .wr_a(a_new),
+            .wr_a_en(a_en_reg[3] && a_k_reg[3] == KIW'(k)),
+            .wr_a(a_new_q4),
             .z(s_axis_tdata),
             .phi_addr(phi_addr[3*k*PHI_AW +: 3*PHI_AW]),
             .phi_data(phi_data[3*k*PHI_BW +: 3*PHI_BW]),
@@ -210,17 +241,22 @@ wire [PHI_BW-1:0] phi_unused = phi_data[2*N_ROM*PHI_BW-1 -: PHI_BW];
 
 `ifndef SYNTHESIS
 // The header's contracts, checked in simulation (docs/verification.md): parameters are written only
-// while no point is in the pipeline or entering it, and A_SHIFT holds while they are written.
+// while no point is in the pipeline or entering it, A_SHIFT holds while they are written, and a
+// delayed A lands before any point has passed stage 6 (where it is read).
 reg contract_wr_reg;
 reg [5:0] contract_a_shift_reg;
 always @(posedge clk) begin
-    contract_wr_reg <= param_wr_en && !rst;
+    // the window in which A_SHIFT is read: from the first write until the last one's A is shifted
+    contract_wr_reg <= (param_wr_en || a_en_reg[1:0] != 2'd0) && !rst;
     contract_a_shift_reg <= a_shift;
     if (!rst && param_wr_en && (valid_reg != {STAGES{1'b0}} || (s_axis_tvalid && advance))) begin
         $fatal(1, "calprob: contract broken: a parameter written while a point is in the pipeline (%m)");
     end
-    if (!rst && param_wr_en && contract_wr_reg && a_shift != contract_a_shift_reg) begin
+    if (!rst && (param_wr_en || a_en_reg[1:0] != 2'd0) && contract_wr_reg && a_shift != contract_a_shift_reg) begin
         $fatal(1, "calprob: contract broken: A_SHIFT changed while the parameters were written (%m)");
+    end
+    if (!rst && a_en_reg[3] && valid_reg[STAGES-1:5] != {(STAGES-5){1'b0}}) begin
+        $fatal(1, "calprob: A written after a point passed the stage that reads it (%m)");
     end
 end
 `endif

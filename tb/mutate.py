@@ -57,9 +57,9 @@ MUTATIONS = [
     ("far word ignores w = 0", "rtl/calprob_pe.v",
      "far_q4 <= live_reg ? idx_sum : L_DEAD;", "far_q4 <= idx_sum;", icarus("tb/calprob")),
     ("far points dropped, not rescued", "rtl/allocate_resp.v",
-     "(rq_zero ? r_far : r_em)", "(rq_zero ? {BW_R{1'b0}} : r_em)", icarus("tb/allocate_resp")),
+     "(zero_q2 ? r_far : r_em)", "(zero_q2 ? {BW_R{1'b0}} : r_em)", icarus("tb/allocate_resp")),
     ("rescue into a dead component", "rtl/allocate_resp.v",
-     "wire [BW_R-1:0] r_far = rq_live ? r_one_hot : {BW_R{1'b0}};", "wire [BW_R-1:0] r_far = r_one_hot;",
+     "wire [BW_R-1:0] r_far = live_q2 ? r_one_hot : {BW_R{1'b0}};", "wire [BW_R-1:0] r_far = r_one_hot;",
      icarus("tb/allocate_resp")),
     # the run-time pass settings of the numerics (A_SHIFT, KM_SHIFT)
     ("A shift not clamped to SH_A_MAX", "rtl/calprob.v",

@@ -416,8 +416,8 @@ def rtl_parameters(module: str, preset_name: str, k_max: int) -> dict:
 
 # ------------------------------------------------------------------ RTL timing (rtl/kmem_core.v, docs/registers.md)
 def core_latency(k_max: int) -> int:
-    """kmem_core's pipeline latency: CalProb 8 + AllocateResp clog2(K_MAX) + 18."""
-    return 8 + (k_max - 1).bit_length() + 18
+    """kmem_core's pipeline latency: CalProb 9 + AllocateResp clog2(K_MAX) + 20."""
+    return 9 + (k_max - 1).bit_length() + 20
 
 
 def pass_cycle_bound(n: int, k: int, k_max: int) -> int:

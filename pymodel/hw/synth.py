@@ -23,6 +23,21 @@ DEFAULT_SH_U = -4  # the RTL default (kmem_top, kmem_core, calprob, calprob_pe)
 PAPER_TABLE2 = {key.upper(): v / 100.0 for key, v in paper.TABLE2.items()}
 
 
+def xilinx_steps(top: str, share: bool = False, flatten: bool = False) -> list[str]:
+    """synth_xilinx -family xcup, by default without its SAT-based `share` pass."""
+    # hierarchical by default: every module is synthesised once per parameter set, so the 128
+    # identical PEs and accumulator sets cost one synthesis each, and stat sums the hierarchy
+    synth = f"synth_xilinx -family xcup -top {top}" + (" -flatten" if flatten else "")
+    if share:
+        return [synth]
+    # synth_xilinx with its coarse step minus `share` (SAT-based resource sharing), which ran for
+    # over 20 minutes at K_MAX = 128 without finishing; the RTL shares what matters by hand
+    return [f"{synth} -run begin:coarse",
+            "techmap -map +/cmp2lut.v -map +/cmp2lcu.v -D LUT_WIDTH=6", "alumacc", "opt", "memory -nomap",
+            "opt_clean",
+            f"{synth} -run map_memory:"]
+
+
 def script(preset: str, k_max: int, top: str = "kmem_top", share: bool = False, flatten: bool = False) -> str:
     srcs = " ".join(str(RTL / f"{m}.v") for m in SOURCES[top])
     params = spec.rtl_parameters(top, preset, k_max)
@@ -33,18 +48,7 @@ def script(preset: str, k_max: int, top: str = "kmem_top", share: bool = False, 
             raise ValueError(f"SH_U = {params['SH_U']}: Yosys cannot set negative parameters")
         del params["SH_U"]
     chp = " ".join(f"-set {k} {v}" for k, v in params.items())
-    # hierarchical by default: every module is synthesised once per parameter set, so the 128
-    # identical PEs and accumulator sets cost one synthesis each, and stat sums the hierarchy
-    synth = f"synth_xilinx -family xcup -top {top}" + (" -flatten" if flatten else "")
-    if share:
-        steps = [synth]
-    else:
-        # synth_xilinx with its coarse step minus `share` (SAT-based resource sharing), which ran for
-        # over 20 minutes at K_MAX = 128 without finishing; the RTL shares what matters by hand
-        steps = [f"{synth} -run begin:coarse",
-                 "techmap -map +/cmp2lut.v -map +/cmp2lcu.v -D LUT_WIDTH=6", "alumacc", "opt", "memory -nomap",
-                 "opt_clean",
-                 f"{synth} -run map_memory:"]
+    steps = xilinx_steps(top, share, flatten)
     return "\n".join([
         f"read_verilog -sv -I{RTL} {srcs}",
         f"chparam {chp} {top}",

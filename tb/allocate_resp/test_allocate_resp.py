@@ -101,7 +101,7 @@ async def run_test_throughput_and_latency(dut):
     tb = TB(dut)
     await tb.reset()
     n, k = 60, tb.k_max
-    latency = math.ceil(math.log2(k)) + 18 if k > 1 else 18  # rtl/allocate_resp.v header
+    latency = math.ceil(math.log2(k)) + 20 if k > 1 else 20  # rtl/allocate_resp.v header
     v = em_values(tb.pr, np.random.default_rng(2), n, k)
     task = cocotb.start_soon(tb.run(v, 0, k))
     await first_transfer(dut, "s_axis")

@@ -1,0 +1,94 @@
+"""make timing's two proxies on small designs: the logic-level count on hand-built netlists (expected
+values counted by hand), the harness, and the real flows on the reference module and one PE: the
+ECP5 place-and-route reports an fmax and a critical path inside the design, and the PE meets the
+8-level budget of issue 12 in the UltraScale+ netlist."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+
+from pymodel.hw import timing
+
+
+def _cell(t, conns, dirs, params=None, src=""):
+    return {"type": t, "connections": conns, "port_directions": dirs, "parameters": params or {},
+            "attributes": {"src": src} if src else {}}
+
+
+def _lut(i, o, n=2):
+    return _cell(f"LUT{n}", {"I0": i, "O": [o]}, {"I0": "input", "O": "output"})
+
+
+def _ff(d, q, src="m.v:1"):
+    return _cell("FDRE", {"C": [1], "D": [d], "Q": [q]}, {"C": "input", "D": "input", "Q": "output"}, src=src)
+
+
+def _netlist(cells):
+    return {"modules": {"top": {"cells": cells, "netnames": {}}}}
+
+
+def test_levels_count_luts_carries_and_dsp_registers():
+    # FF(q=10) -> LUT -> CARRY4 -> CARRY4 -> CARRY4 -> LUT -> FF: 1 + 3/2 + 1 = 3.5, reported as 4
+    c4 = {"CI": "input", "DI": "input", "S": "input", "O": "output", "CO": "output"}
+    cells = {
+        "src": _ff(2, 10),
+        "l1": _lut([10], 11),
+        "c1": _cell("CARRY4", {"CI": [11], "DI": [], "S": [], "O": [], "CO": [12]}, c4),
+        "c2": _cell("CARRY4", {"CI": [12], "DI": [], "S": [], "O": [], "CO": [13]}, c4),
+        "c3": _cell("CARRY4", {"CI": [13], "DI": [], "S": [], "O": [], "CO": [14]}, c4),
+        "l2": _lut([14], 15),
+        "dst": _ff(15, 16, src="top.v:1|m.v:3"),
+        # a DSP with its P register starts a path: LUT after it is one level
+        "dsp": _cell("DSP48E2", {"A": [16], "B": [16], "P": [20], "CLK": [1]},
+                     {"A": "input", "B": "input", "P": "output", "CLK": "input"}, {"AREG": 1, "BREG": 1, "PREG": 1}),
+        "l3": _lut([20], 21),
+        "dst2": _ff(21, 22),
+    }
+    res = timing.logic_levels(_netlist(cells), "top", {"u": "m"})
+    m = res["modules"]["m"]
+    assert m["levels"] == 4 and m["to"] == "dst"
+    assert m["composition"] == {"CARRY4": 3, "LUT": 2}
+    assert res["unknown_cell_types"] == []
+
+
+def test_levels_through_an_unregistered_dsp():
+    # FF -> LUT -> DSP (no registers) -> LUT -> FF: three levels
+    cells = {
+        "a": _ff(2, 10),
+        "l1": _lut([10], 11),
+        "dsp": _cell("DSP48E2", {"A": [11], "B": [11], "P": [12]}, {"A": "input", "B": "input", "P": "output"},
+                     {"AREG": 0, "BREG": 0, "MREG": 0, "PREG": 0}),
+        "l2": _lut([12], 13),
+        "b": _ff(13, 14),
+    }
+    assert timing.logic_levels(_netlist(cells), "top", {"u": "m"})["modules"]["m"]["levels"] == 3
+
+
+def test_harness_registers_every_port():
+    text = timing.harness("dut_mod", {"W": 3}, [("clk", "input", 1), ("a", "input", 3), ("b", "input", 1),
+                                                ("y", "output", 2)])
+    assert "dut_mod #(.W(3)) dut (" in text
+    assert ".a(in_reg[2:0])" in text and ".b(in_reg[3:3])" in text and ".y(out_bus[1:0])" in text
+    assert "reg [3:0] in_chain = 0, in_reg = 0;" in text and "reg [1:0] out_reg = 0;" in text
+
+
+needs_tools = pytest.mark.skipif(shutil.which("yosys") is None, reason="yosys is installed by make setup")
+
+
+@needs_tools
+def test_quick_flow(tmp_path):
+    """The reference and one PE placed on ECP5, the PE's logic levels in the UltraScale+ netlist."""
+    assert timing.main(["--quick", "--out-dir", str(tmp_path)]) == 0
+    s = json.loads((tmp_path / "summary.json").read_text())
+    ref, pe = s["ecp5"]["reference"], s["ecp5"]["calprob_pe"]
+    assert s["fmax_mhz"]["reference"] == ref["fmax_mhz"] > 50
+    assert 0 < pe["fmax_mhz"] and s["ratio_to_reference"]["calprob_pe"] == round(pe["fmax_mhz"] / ref["fmax_mhz"], 3)
+    # the PE is really there: its multipliers are placed (three |d| products, two Phi, A Phi)
+    assert pe["utilization"].get("MULT18X18D", 0) >= 6
+    cp = pe["critical_path"]
+    assert cp["total_ns"] > 0 and cp["logic_cells"] >= 1
+    # the budget: every register-to-register path of the PE within 8 levels
+    assert s["logic_levels"]["calprob_pe"] <= timing.MAX_LEVELS, s["logic_level_paths"]["calprob_pe"]
