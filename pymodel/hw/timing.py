@@ -101,7 +101,8 @@ def ports(work: Path, top: str, params: dict, srcs: list[str]) -> list[tuple[str
     """(name, "input"/"output", width) of the design's ports at these parameters (Yosys elaborates)."""
     # chparam cannot parse a negative value (SH_U = -4): an instance with the parameters elaborates it
     pstr = ", ".join(f".{k}({v})" for k, v in params.items())
-    (work / "ports_probe.v").write_text(f"module ports_probe; {top} {'#(' + pstr + ') ' if pstr else ''}u (); endmodule\n")
+    inst = f"{top} {'#(' + pstr + ') ' if pstr else ''}u ();"
+    (work / "ports_probe.v").write_text(f"module ports_probe; {inst} endmodule\n")
     _yosys(work, "\n".join([f"read_verilog -sv -I. {' '.join(srcs)} ports_probe.v", "hierarchy -top ports_probe",
                             "proc", "write_json -compat-int ports.json"]) + "\n", True, "ports")
     mods = json.loads((work / "ports.json").read_text())["modules"]
