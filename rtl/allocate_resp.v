@@ -248,8 +248,8 @@ generate
     for (k = 0; k < K_MAX; k = k + 1) begin : gen_r
         wire [BW_P:0] y_full = {prod_q1[k*BW_P +: BW_P], 1'b0} >> r_shift_q1;
         wire [BW_R:0] y = y_q2[k*(BW_R+1) +: BW_R+1];
-        wire [BW_R:0] y_inc = y + (BW_R+1)'(1);
-        wire [BW_R-1:0] r_em = hi_q2[k] || y == {(BW_R+1){1'b1}} ? R_ONE : y_inc[BW_R:1];
+        wire [BW_R-1:0] y_inc = y[BW_R:1] + BW_R'(y[0]);  // (y + 1) >> 1 unless y is all ones
+        wire [BW_R-1:0] r_em = hi_q2[k] || y == {(BW_R+1){1'b1}} ? R_ONE : y_inc;
         // K-means, and a far point in EM: everything to the winner of the comparator tree
         wire [BW_R-1:0] r_one_hot = ix_q2 == IXW'(k) ? R_ONE : {BW_R{1'b0}};
         wire [BW_R-1:0] r_far = live_q2 ? r_one_hot : {BW_R{1'b0}};

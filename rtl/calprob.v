@@ -152,7 +152,7 @@ reg [3:0] a_en_reg;
 reg [KIW-1:0] a_k_reg [0:3];
 wire [5:0] a_sh = a_shift > 6'(SH_A_MAX) ? 6'(SH_A_MAX) : a_shift;
 wire [BW_AF:0] a_y = {a_full_q2, 1'b0} >> a_sh;
-wire [BW_A:0] a_inc = a_y_q3 + (BW_A+1)'(1);
+wire [BW_A-1:0] a_inc = a_y_q3[BW_A:1] + BW_A'(a_y_q3[0]);  // (y + 1) >> 1 unless y is all ones
 
 always @(posedge clk) begin
     a_p01_q1 <= BW_W1'(param_wr_w) * BW_W1'(param_wr_rstd[0 +: BW_RSTD]);
@@ -160,7 +160,7 @@ always @(posedge clk) begin
     a_full_q2 <= BW_AF'(a_p01_q1) * BW_AF'(a_p23_q1);
     a_y_q3 <= a_y[BW_A:0];
     a_hi_q3 <= BW_AF > BW_A ? |(a_y >> (BW_A + 1)) : 1'b0;
-    a_new_q4 <= a_hi_q3 || a_y_q3 == {(BW_A+1){1'b1}} ? {BW_A{1'b1}} : a_inc[BW_A:1];
+    a_new_q4 <= a_hi_q3 || a_y_q3 == {(BW_A+1){1'b1}} ? {BW_A{1'b1}} : a_inc;
     a_en_reg <= {a_en_reg[2:0], param_wr_en};
     a_k_reg[0] <= param_wr_k;
     a_k_reg[1] <= a_k_reg[0];

@@ -180,8 +180,9 @@ wire [2*PHI_BW-1:0] big_full = phi01_q5 * phi2_q5;
 wire [BW_A+PHI_BW-1:0] g_prod = a_reg * big_phi_q6;
 // g = sat(rnd(x, s)) = sat((y + 1) >> 1) with y = 2x >> s; it saturates exactly when y >= 2^(BW_G+1) - 1
 wire [BW_A+PHI_BW:0] g_y = {g_full_q7, 1'b0} >> g_shift;
-wire [BW_G:0] g_inc = g_y_q8 + (BW_G+1)'(1);
-wire [BW_G-1:0] g_q9 = g_hi_q8 || g_y_q8 == {(BW_G+1){1'b1}} ? {BW_G{1'b1}} : g_inc[BW_G:1];
+// (y + 1) >> 1 = y[BW_G:1] + y[0], which cannot overflow unless y is all ones (saturated)
+wire [BW_G-1:0] g_inc = g_y_q8[BW_G:1] + BW_G'(g_y_q8[0]);
+wire [BW_G-1:0] g_q9 = g_hi_q8 || g_y_q8 == {(BW_G+1){1'b1}} ? {BW_G{1'b1}} : g_inc;
 localparam [2*PHI_BW-1:0] PHI_HALF = (2*PHI_BW)'(1) << (PHI_BW - 1);
 // K-means: each axis' d^2 in the finest axis' unit (BW_DIST leaves 2 * 3 bits for the scale)
 wire [BW_DIST-1:0] dsq0 = BW_DIST'(prod_q2[0]) << {km_shift[1:0], 1'b0};
