@@ -223,17 +223,14 @@ wire unused = &{1'b0, rq_tlast_unused, rq_data[23:22]};
 // verilator lint_on UNUSED
 
 // ---------------------------------------------------------------- output: r, in three stages
-// o1: the products g_k q (a DSP with its register) and the selects; o2: y_k = 2 g_k q >> r_shift, its
-// low BW_R + 1 bits and whether a higher bit is set; o3 (the output register):
-// r_k = sat((y_k + 1) >> 1) = sat(rnd(g_k q, r_shift)) (the identity of rtl/calprob_pe.v's stage 8).
+// o1: the products g_k q (a DSP with its register) and the selects; o2: their shift (rtl/rnd_shift.v's
+// register); o3, the output register: r_k = sat(rnd(g_k q, r_shift), BW_R).
 // The three move together when the output register is free (backpressure stalls them, as CalProb's).
 localparam BW_P = BW_G + 16;
 reg [K_MAX*BW_P-1:0] prod_q1;
-reg [K_MAX*(BW_R+1)-1:0] y_q2;
-reg [K_MAX-1:0] hi_q2;
 reg [5:0] r_shift_q1;
 reg [IXW-1:0] ix_q1, ix_q2;
-reg alg_q1, alg_q2, zero_q1, zero_q2, live_q1, live_q2, last_q1, last_q2;
+reg zero_q1, zero_q2, live_q1, live_q2, last_q1, last_q2;
 reg valid_q1, valid_q2;
 reg [K_MAX*BW_R-1:0] m_data_reg;
 reg m_valid_reg, m_last_reg, m_drop_reg;
@@ -246,19 +243,26 @@ assign m_axis_tvalid = m_valid_reg;
 
 generate
     for (k = 0; k < K_MAX; k = k + 1) begin : gen_r
-        wire [BW_P:0] y_full = {prod_q1[k*BW_P +: BW_P], 1'b0} >> r_shift_q1;
-        wire [BW_R:0] y = y_q2[k*(BW_R+1) +: BW_R+1];
-        wire [BW_R-1:0] y_inc = y[BW_R:1] + BW_R'(y[0]);  // (y + 1) >> 1 unless y is all ones
-        wire [BW_R-1:0] r_em = hi_q2[k] || y == {(BW_R+1){1'b1}} ? R_ONE : y_inc;
+        wire [BW_R-1:0] r_em;
+        rnd_shift #(
+            .IN_WIDTH(BW_P),
+            .OUT_WIDTH(BW_R),
+            .SHIFT_WIDTH(6)
+        )
+        rnd_inst (
+            .clk(clk),
+            .en(out_free),
+            .x(prod_q1[k*BW_P +: BW_P]),
+            .shift(r_shift_q1),
+            .out(r_em)
+        );
         // K-means, and a far point in EM: everything to the winner of the comparator tree
         wire [BW_R-1:0] r_one_hot = ix_q2 == IXW'(k) ? R_ONE : {BW_R{1'b0}};
         wire [BW_R-1:0] r_far = live_q2 ? r_one_hot : {BW_R{1'b0}};
         always @(posedge clk) begin
             if (out_free) begin
                 prod_q1[k*BW_P +: BW_P] <= rq_g[k*BW_G +: BW_G] * rq_q;
-                y_q2[k*(BW_R+1) +: BW_R+1] <= y_full[BW_R:0];
-                hi_q2[k] <= |(y_full >> (BW_R + 1));
-                m_data_reg[k*BW_R +: BW_R] <= alg_q2 ? r_one_hot : (zero_q2 ? r_far : r_em);
+                m_data_reg[k*BW_R +: BW_R] <= alg ? r_one_hot : (zero_q2 ? r_far : r_em);
             end
         end
     end
@@ -268,13 +272,13 @@ always @(posedge clk) begin
     if (out_free) begin
         // r_shift = 16 + e - BW_R >= 16 - BW_R >= 0
         r_shift_q1 <= 6'd16 + {1'b0, rq_e} - 6'(BW_R);
-        {alg_q1, zero_q1, live_q1, ix_q1, last_q1} <= {alg, rq_zero, rq_live, rq_ix, rq_last};
-        {alg_q2, zero_q2, live_q2, ix_q2, last_q2} <= {alg_q1, zero_q1, live_q1, ix_q1, last_q1};
+        {zero_q1, live_q1, ix_q1, last_q1} <= {rq_zero, rq_live, rq_ix, rq_last};
+        {zero_q2, live_q2, ix_q2, last_q2} <= {zero_q1, live_q1, ix_q1, last_q1};
         valid_q1 <= rq_valid;
         valid_q2 <= valid_q1;
         m_valid_reg <= valid_q2;
         m_last_reg <= last_q2;
-        m_drop_reg <= !alg_q2 && zero_q2;
+        m_drop_reg <= !alg && zero_q2;
     end
     if (rst) begin
         valid_q1 <= 1'b0;

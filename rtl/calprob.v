@@ -138,34 +138,39 @@ always @(posedge clk) begin
 end
 
 // amplitude of the parameters being written: the exact product, rounded by the A shift, saturated,
-// in four registered steps (A_DELAY): w r0 and r1 r2; their product; y = 2 a_full >> a_sh; A =
-// sat((y + 1) >> 1), which is sat(rnd(a_full, a_sh)) (the identity of rtl/calprob_pe.v's stage 8)
+// in four registered steps (A_DELAY): w r0 and r1 r2; their product; its shift (rtl/rnd_shift.v);
+// A = sat(rnd(a_full, a_sh), 32)
 localparam BW_W1 = BW_PI + BW_RSTD;
 localparam BW_W2 = 2 * BW_RSTD;
 reg [BW_W1-1:0] a_p01_q1;
 reg [BW_W2-1:0] a_p23_q1;
 reg [BW_AF-1:0] a_full_q2;
-reg [BW_A:0] a_y_q3;
-reg a_hi_q3;
+wire [BW_A-1:0] a_rnd;
 reg [BW_A-1:0] a_new_q4;
 reg [3:0] a_en_reg;
-reg [KIW-1:0] a_k_reg [0:3];
+reg [4*KIW-1:0] a_k_reg;
 wire [5:0] a_sh = a_shift > 6'(SH_A_MAX) ? 6'(SH_A_MAX) : a_shift;
-wire [BW_AF:0] a_y = {a_full_q2, 1'b0} >> a_sh;
-wire [BW_A-1:0] a_inc = a_y_q3[BW_A:1] + BW_A'(a_y_q3[0]);  // (y + 1) >> 1 unless y is all ones
+
+rnd_shift #(
+    .IN_WIDTH(BW_AF),
+    .OUT_WIDTH(BW_A),
+    .SHIFT_WIDTH(6)
+)
+a_rnd_inst (
+    .clk(clk),
+    .en(1'b1),
+    .x(a_full_q2),
+    .shift(a_sh),
+    .out(a_rnd)
+);
 
 always @(posedge clk) begin
     a_p01_q1 <= BW_W1'(param_wr_w) * BW_W1'(param_wr_rstd[0 +: BW_RSTD]);
     a_p23_q1 <= BW_W2'(param_wr_rstd[BW_RSTD +: BW_RSTD]) * BW_W2'(param_wr_rstd[2*BW_RSTD +: BW_RSTD]);
     a_full_q2 <= BW_AF'(a_p01_q1) * BW_AF'(a_p23_q1);
-    a_y_q3 <= a_y[BW_A:0];
-    a_hi_q3 <= BW_AF > BW_A ? |(a_y >> (BW_A + 1)) : 1'b0;
-    a_new_q4 <= a_hi_q3 || a_y_q3 == {(BW_A+1){1'b1}} ? {BW_A{1'b1}} : a_inc;
+    a_new_q4 <= a_rnd;
     a_en_reg <= {a_en_reg[2:0], param_wr_en};
-    a_k_reg[0] <= param_wr_k;
-    a_k_reg[1] <= a_k_reg[0];
-    a_k_reg[2] <= a_k_reg[1];
-    a_k_reg[3] <= a_k_reg[2];
+    a_k_reg <= {a_k_reg[3*KIW-1:0], param_wr_k};
     if (rst) begin
         a_en_reg <= 4'd0;
     end
@@ -203,7 +208,7 @@ generate
             .wr_mu(param_wr_mu),
             .wr_rstd(param_wr_rstd),
             .wr_live(param_wr_w != {BW_PI{1'b0}}),
-            .wr_a_en(a_en_reg[3] && a_k_reg[3] == KIW'(k)),
+            .wr_a_en(a_en_reg[3] && a_k_reg[3*KIW +: KIW] == KIW'(k)),
             .wr_a(a_new_q4),
             .z(s_axis_tdata),
             .phi_addr(phi_addr[3*k*PHI_AW +: 3*PHI_AW]),
@@ -245,14 +250,15 @@ wire [PHI_BW-1:0] phi_unused = phi_data[2*N_ROM*PHI_BW-1 -: PHI_BW];
 // delayed A lands before any point has passed stage 6 (where it is read).
 reg contract_wr_reg;
 reg [5:0] contract_a_shift_reg;
+// the window in which A_SHIFT is read: from the first write until the last one's A is shifted
+wire contract_a_shift_read = param_wr_en || a_en_reg[1:0] != 2'd0;
 always @(posedge clk) begin
-    // the window in which A_SHIFT is read: from the first write until the last one's A is shifted
-    contract_wr_reg <= (param_wr_en || a_en_reg[1:0] != 2'd0) && !rst;
+    contract_wr_reg <= contract_a_shift_read && !rst;
     contract_a_shift_reg <= a_shift;
     if (!rst && param_wr_en && (valid_reg != {STAGES{1'b0}} || (s_axis_tvalid && advance))) begin
         $fatal(1, "calprob: contract broken: a parameter written while a point is in the pipeline (%m)");
     end
-    if (!rst && (param_wr_en || a_en_reg[1:0] != 2'd0) && contract_wr_reg && a_shift != contract_a_shift_reg) begin
+    if (!rst && contract_a_shift_read && contract_wr_reg && a_shift != contract_a_shift_reg) begin
         $fatal(1, "calprob: contract broken: A_SHIFT changed while the parameters were written (%m)");
     end
     if (!rst && a_en_reg[3] && valid_reg[STAGES-1:5] != {(STAGES-5){1'b0}}) begin

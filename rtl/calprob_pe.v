@@ -10,9 +10,7 @@
  *   d[j]  = z[j] - (mu[j] << SH_MU)
  *   EM:  u[j] = sat(rnd(|d[j]| * rstd[j], SH_U), 15 bits); i[j] = min(u[j] >> SH_LUT, 511)
  *        phi[j] = PHI[i[j]]; Phi = rnd(rnd(phi0 * phi1, 16) * phi2, 16)
- *        g = sat(rnd(A * Phi, g_shift), BW_G), formed as y = (2 A Phi) >> g_shift (stage 8),
- *        g = sat((y + 1) >> 1) (stage 9): the same value (floor((x + 2^(s-1)) / 2^s) =
- *        floor((floor(x / 2^(s-1)) + 1) / 2)), without a 49-bit rounding add before the shift
+ *        g = sat(rnd(A * Phi, g_shift), BW_G): rtl/rnd_shift.v (its register is stage 8)
  *        L = i0 + i1 + i2, or 2^BW_L - 1 if w = 0 (the far word: the L1 distance in sigma / 64;
  *        AllocateResp gives a point with every g = 0 to the component of least L)
  *   Km:  D = sum_j d[j]^2 << 2 km_shift[j] (exact: every axis in the finest axis' unit)
@@ -25,7 +23,7 @@
  * every index beyond the table (pymodel/core/spec.py checks it); phi_data is the
  * ROM's output register, read with the same enable: stage 4.
  * Stages (registers named <what>_q<stage>): 1 diff; 2 prod; 3 u and dist;
- * 4 phi (the ROM) and far; 5 phi01; 6 big_phi; 7 g_full; 8 g_y (shifted); 9 out. Every stage moves
+ * 4 phi (the ROM) and far; 5 phi01; 6 big_phi; 7 g_full; 8 g shifted (rnd_inst); 9 out. Every stage moves
  * on `advance` (CalProb's pipeline control); the PE has no valid bits of its own.
  * The parameters (mu, rstd, whether w > 0) are written on wr_en, the amplitude
  * A = w rstd0 rstd1 rstd2 formed by CalProb on wr_a_en (a few cycles later).
@@ -142,13 +140,11 @@ reg [BW_DIST-1:0] dist_q3;
 // stage 4: phi (the ROM's registers) and the far word
 wire [PHI_BW-1:0] phi_q4 [0:2];
 reg [BW_L-1:0] far_q4, far_q5, far_q6, far_q7, far_q8;
-// stage 5: phi0 phi1, phi2; stage 6: Phi; stage 7: A Phi; stage 8: A Phi shifted (its low BW_G + 1
-// bits and whether any higher bit is set); stage 9: the output word
+// stage 5: phi0 phi1, phi2; stage 6: Phi; stage 7: A Phi; stage 8: A Phi shifted (rnd_inst's
+// register); stage 9: the output word
 reg [PHI_BW-1:0] phi01_q5, phi2_q5;
 reg [PHI_BW-1:0] big_phi_q6;
 reg [BW_A+PHI_BW-1:0] g_full_q7;
-reg [BW_G:0] g_y_q8;
-reg g_hi_q8;
 reg [BW_DIST-1:0] dist_q4, dist_q5, dist_q6, dist_q7, dist_q8;
 reg [BW_V-1:0] out_q9;
 
@@ -178,11 +174,22 @@ endgenerate
 wire [2*PHI_BW-1:0] t_full = phi_q4[0] * phi_q4[1];
 wire [2*PHI_BW-1:0] big_full = phi01_q5 * phi2_q5;
 wire [BW_A+PHI_BW-1:0] g_prod = a_reg * big_phi_q6;
-// g = sat(rnd(x, s)) = sat((y + 1) >> 1) with y = 2x >> s; it saturates exactly when y >= 2^(BW_G+1) - 1
-wire [BW_A+PHI_BW:0] g_y = {g_full_q7, 1'b0} >> g_shift;
-// (y + 1) >> 1 = y[BW_G:1] + y[0], which cannot overflow unless y is all ones (saturated)
-wire [BW_G-1:0] g_inc = g_y_q8[BW_G:1] + BW_G'(g_y_q8[0]);
-wire [BW_G-1:0] g_q9 = g_hi_q8 || g_y_q8 == {(BW_G+1){1'b1}} ? {BW_G{1'b1}} : g_inc;
+// g = sat(rnd(A Phi, g_shift), BW_G), its shift registered (stage 8)
+wire [BW_G-1:0] g_q9;
+
+rnd_shift #(
+    .IN_WIDTH(BW_A + PHI_BW),
+    .OUT_WIDTH(BW_G),
+    .SHIFT_WIDTH(6)
+)
+rnd_inst (
+    .clk(clk),
+    .en(advance),
+    .x(g_full_q7),
+    .shift(g_shift),
+    .out(g_q9)
+);
+
 localparam [2*PHI_BW-1:0] PHI_HALF = (2*PHI_BW)'(1) << (PHI_BW - 1);
 // K-means: each axis' d^2 in the finest axis' unit (BW_DIST leaves 2 * 3 bits for the scale)
 wire [BW_DIST-1:0] dsq0 = BW_DIST'(prod_q2[0]) << {km_shift[1:0], 1'b0};
@@ -207,8 +214,6 @@ always @(posedge clk) begin
         g_full_q7 <= g_prod;
         far_q7 <= far_q6;
         dist_q7 <= dist_q6;
-        g_y_q8 <= g_y[BW_G:0];
-        g_hi_q8 <= |g_y[BW_A+PHI_BW:BW_G+1];
         far_q8 <= far_q7;
         dist_q8 <= dist_q7;
         out_q9 <= alg ? BW_V'(dist_q8) : BW_V'({far_q8, g_q9});

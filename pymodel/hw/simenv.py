@@ -159,13 +159,14 @@ if __name__ == "__main__":
 # ------------------------------------------------------------------ cocotb runs
 SIMS = ("icarus", "verilator")
 # the Verilog modules under each top that the testbenches, the co-simulation and make synth build
-_CALPROB = ["calprob", "calprob_pe", "phi_rom"]
+_CALPROB = ["calprob", "calprob_pe", "phi_rom", "rnd_shift"]
 _COLLECT = ["collect_stat", "collect_stat_acc"]
 _CORE = ["kmem_core", *_CALPROB, "allocate_resp", "recip_unit", *_COLLECT, "axis_fifo"]
 RTL_MODULES = {
-    "allocate_resp": ["allocate_resp", "recip_unit"],
+    "allocate_resp": ["allocate_resp", "recip_unit", "rnd_shift"],
     "axi_rd_dma": ["axi_rd_dma", "axis_fifo"],
     "calprob": _CALPROB,
+    "calprob_pe": ["calprob_pe", "rnd_shift"],
     "collect_stat": _COLLECT,
     "kmem_core": _CORE,
     "kmem_top": ["kmem_top", "kmem_regs", "axi_rd_dma", "point_unpack", "param_load", "stat_writer", *_CORE],

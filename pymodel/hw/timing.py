@@ -17,9 +17,11 @@ Every design is placed inside a **harness** (generated here): every input port o
 driven by a register loaded from a serial chain and every output is captured by a register shifted
 out serially, so the design needs four pins and every path through its ports is register to
 register, as it would be inside a device whose neighbours register their interfaces (the AXI
-interconnect, the PS). Harness paths (one LUT) are reported apart.
+interconnect, the PS). Harness paths are one LUT deep; the logic-level report lists them as
+timing_harness. (nextpnr names a flip-flop by the net it drives, so a harness input register shows
+up in a critical path as `dut.<port>`.)
 
-    python -m pymodel.hw.timing [--quick] [--k-pnr 2] [--k-levels 128] [--seeds 1] [--out-dir out/timing]
+    python -m pymodel.hw.timing [--quick] [--k-pnr 2] [--k-levels 128] [--seeds 3] [--out-dir out/timing]
 
 Writes out/timing/summary.json: ``fmax_mhz`` per placed design, the reference's under
 ``reference``, ``logic_levels`` per module, and each design's critical path.
@@ -67,12 +69,7 @@ def _venv_tool(name: str) -> str:
 def module_params(top: str, preset: str, k_max: int) -> dict:
     if top == REFERENCE[0]:
         return dict(REFERENCE[1])
-    params = spec.rtl_parameters(top, preset, k_max) if top in spec.RTL_MODULE_PARAMS else {}
-    return params
-
-
-def sources(top: str) -> list[Path]:
-    return rtl_sources(top)
+    return spec.rtl_parameters(top, preset, k_max) if top in spec.RTL_MODULE_PARAMS else {}
 
 
 def _stage_sources(work: Path, top: str) -> list[str]:
@@ -82,7 +79,7 @@ def _stage_sources(work: Path, top: str) -> list[str]:
     for vh in RTL.glob("*.vh"):
         shutil.copy(vh, work / vh.name)
     names = []
-    for src in sources(top):
+    for src in rtl_sources(top):
         shutil.copy(src, work / src.name)
         names.append(src.name)
     return names
@@ -187,7 +184,6 @@ def ecp5(work: Path, top: str, params: dict, seeds: int = 1) -> dict:
     mid = min(runs, key=lambda r: abs(r["fmax_mhz"] - med))
     util = {k: v["used"] for k, v in mid["utilization"].items() if v["used"]}
     crit = mid["critical"]
-    crit["in_harness"] = not (crit["from"].startswith("dut.") or crit["to"].startswith("dut."))
     return {"design": top, "parameters": params, "device": "LFE5UM-85F (nextpnr-ecp5, speed 6)",
             "fmax_mhz": med, "fmax_by_seed": [r["fmax_mhz"] for r in runs], "critical_path": crit,
             "utilization": util, "synth_s": round(t_syn, 1), "pnr_s": [r["pnr_s"] for r in runs]}
@@ -382,7 +378,7 @@ def levels(work: Path, top: str, params: dict) -> dict:
 # ------------------------------------------------------------------------------------------ main
 def _fmt_path(c: dict) -> str:
     return (f"{c['from']} -> {c['to']}: {c['logic_cells']} logic cells, {c['logic_ns']:.2f} ns logic + "
-            f"{c['routing_ns']:.2f} ns routing" + (" (harness)" if c.get("in_harness") else ""))
+            f"{c['routing_ns']:.2f} ns routing")
 
 
 def main(argv=None) -> int:
