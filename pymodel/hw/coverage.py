@@ -172,6 +172,8 @@ def functional(files: list[Path]) -> dict:
 
 
 def run_tests(raw: Path, jobs: int) -> int:
+    # absolute: the simulations run in their testbench folders and write there (tb/fcov.py, simenv)
+    raw = raw.resolve()
     if raw.exists():
         shutil.rmtree(raw)
     raw.mkdir(parents=True)
