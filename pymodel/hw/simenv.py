@@ -14,6 +14,7 @@ Tests import :func:`sim_env` / :func:`apply`; the Makefile calls ``python -m pym
 from __future__ import annotations
 
 import argparse
+import fcntl
 import os
 import shutil
 import subprocess
@@ -231,19 +232,25 @@ def run_cocotb(*, sim: str, toplevel: str, test_module: str, test_dir: Path, par
     if sim == "verilator" and waves:
         build_args += ["--trace-fst", "--trace-structs"]
     srcs = list(sources or [RTL / f"{toplevel}.v"])
-    runner.build(sources=srcs, hdl_toplevel=toplevel, build_dir=build_dir,
-                 build_args=build_args, parameters=parameters, includes=[RTL], waves=waves,
-                 always=sim == "icarus" and _headers_newer(build_dir / "sim.vvp", srcs))
-    # cocotbext-axi 0.1.28 trips cocotb 2.1's deprecation warnings on every transfer
-    env = {"PYTHONWARNINGS": "ignore::DeprecationWarning", **(extra_env or {}),
-           "PYTHONPATH": os.pathsep.join([str(test_dir), str(REPO / "tb"), str(REPO)])}
-    results_xml = (build_dir / "results.xml").resolve()
-    try:
-        results = runner.test(hdl_toplevel=toplevel, test_module=test_module, test_dir=test_dir,
-                              build_dir=build_dir, extra_env=env, testcase=testcase, seed=seed, waves=waves,
-                              results_xml=str(results_xml), plusargs=plusargs)
-    except SystemExit as e:  # the runner exits when a test fails
-        raise AssertionError(f"cocotb tests failed (exit {e.code}); see {results_xml}") from None
+    # Two pytest workers can run cases of one parameter set (the co-simulation and stream tests share
+    # their small build): the runs of one build folder take turns (no build replaces a model that is
+    # running, no run removes another's results file), and each writes its own results file.
+    build_dir.mkdir(parents=True, exist_ok=True)
+    with open(build_dir / ".build.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        runner.build(sources=srcs, hdl_toplevel=toplevel, build_dir=build_dir,
+                     build_args=build_args, parameters=parameters, includes=[RTL], waves=waves,
+                     always=sim == "icarus" and _headers_newer(build_dir / "sim.vvp", srcs))
+        # cocotbext-axi 0.1.28 trips cocotb 2.1's deprecation warnings on every transfer
+        env = {"PYTHONWARNINGS": "ignore::DeprecationWarning", **(extra_env or {}),
+               "PYTHONPATH": os.pathsep.join([str(test_dir), str(REPO / "tb"), str(REPO)])}
+        results_xml = (build_dir / f"results-{os.getpid()}.xml").resolve()
+        try:
+            results = runner.test(hdl_toplevel=toplevel, test_module=test_module, test_dir=test_dir,
+                                  build_dir=build_dir, extra_env=env, testcase=testcase, seed=seed, waves=waves,
+                                  results_xml=str(results_xml), plusargs=plusargs)
+        except SystemExit as e:  # the runner exits when a test fails
+            raise AssertionError(f"cocotb tests failed (exit {e.code}); see {results_xml}") from None
     total, failed = get_results(results)
     assert total > 0, f"no cocotb test ran ({results})"
     assert failed == 0, f"{failed} of {total} cocotb tests failed; see {results}"
