@@ -19,8 +19,8 @@
  * Both trees run on every point; alg (held for a pass) picks the key and the result.
  * One point per clock; the pipeline advances when its output register is free
  * (backpressure stalls it, nothing is lost). tlast passes through.
- * Latency: LATENCY = LEVELS + 20 cycles, LEVELS = clog2(K_MAX): one input
- * register, LEVELS tree levels, 16 reciprocal stages, three output stages
+ * Latency: LATENCY = LEVELS + 22 cycles, LEVELS = clog2(K_MAX): one input
+ * register, LEVELS tree levels, 18 reciprocal stages, three output stages
  * (product, shift, rounding: each within 8 logic levels, make timing).
  */
 module allocate_resp #

@@ -14,6 +14,9 @@
  * (one collect_stat_acc per component, gen_acc[k]). The same in K-means and
  * EM mode (K-means sends one-hot r = 2^BW_R - 1).
  * One point per clock when both streams are valid and the output is idle.
+ * The accumulation is a three-stage pipeline (z^2 and r registered, then the
+ * products, then the adders): a point is in the accumulators two edges after
+ * the edge that took it.
  *
  * After the point with tlast, the statistics block is streamed out as 64-bit
  * words in DDR order: for k < k_active the record eta, rho_x, rho_y, rho_z,
@@ -21,9 +24,10 @@
  * points, 0 x 6; tlast on its last word. The accumulators are cleared when
  * the last word is taken (and by rst), so the next pass starts at zero; no
  * point is accepted during the readout.
- * Latency: the first statistics word is presented 2 clock edges after the edge
- * that accepted the tlast point (one edge to enter the readout, one to load the
- * output register); the readout then takes (k_active + 1) * 8 cycles without stalls.
+ * Latency: the first statistics word is presented 4 clock edges after the edge
+ * that accepted the tlast point (two for the accumulation pipeline to drain, one
+ * to see it empty, one to load the output register); the readout then takes
+ * (k_active + 1) * 8 cycles without stalls.
  */
 module collect_stat #
 (
@@ -102,21 +106,36 @@ assign s_z_axis_tready = !readout_reg && s_r_axis_tvalid;
 
 wire [IW-1:0] last_idx = {1'b0, k_active, 3'b111};  // (k_active + 1) * 8 - 1
 wire out_free = !m_valid_reg || m_axis_tready;
-wire emit = readout_reg && out_free && (idx_reg <= last_idx);
+reg pipe1_reg, pipe2_reg;  // a point is in accumulation stage 1 / 2 (stage 3 is the accumulators)
+wire emit = readout_reg && !pipe1_reg && !pipe2_reg && out_free && (idx_reg <= last_idx);
 wire finish = m_valid_reg && m_axis_tready && m_last_reg;
 
 // ---------------------------------------------------------------- accumulators
-// z^2 once for all components
-wire [6*BW_Z-1:0] zsq;
+// stage 1, once for all components: the point's coordinates and their squares
+reg [3*BW_Z-1:0] z1_reg;
+reg [6*BW_Z-1:0] zsq1_reg;
 
 genvar j, k;
 generate
     for (j = 0; j < 3; j = j + 1) begin : gen_axis
         wire signed [BW_Z-1:0] zj = s_z_axis_tdata[j*BW_Z +: BW_Z];
-        wire signed [2*BW_Z-1:0] sq = zj * zj;
-        assign zsq[j*2*BW_Z +: 2*BW_Z] = sq;  // >= 0
+        wire signed [2*BW_Z-1:0] sq = zj * zj;  // >= 0
+
+        always @(posedge clk) begin
+            z1_reg[j*BW_Z +: BW_Z] <= zj;
+            zsq1_reg[j*2*BW_Z +: 2*BW_Z] <= sq;
+        end
     end
 endgenerate
+
+always @(posedge clk) begin
+    pipe1_reg <= take;
+    pipe2_reg <= pipe1_reg;
+    if (rst) begin
+        pipe1_reg <= 1'b0;
+        pipe2_reg <= 1'b0;
+    end
+end
 
 // the records, padded with zeros to 2^KIW so that the readout mux is a plain index
 wire [REC_BITS-1:0] rec_bits [0:(1<<KIW)-1];
@@ -137,8 +156,8 @@ generate
             .en(take && k < k_active),
             .clear(finish || rst),
             .r(s_r_axis_tdata[k*BW_R +: BW_R]),
-            .z(s_z_axis_tdata),
-            .zsq(zsq),
+            .z1(z1_reg),
+            .zsq1(zsq1_reg),
             .rec(rec_bits[k])
         );
     end

@@ -18,9 +18,10 @@
  * bit of the numerator. One input per clock; the whole pipe advances when the
  * output register is empty or being read (m_axis_tready), so backpressure
  * stalls it without losing or duplicating words.
- * Latency: 16 cycles, one per division stage (m_axis_tvalid rises 16 clock
- * edges after the edge that accepted the input; the normalisation is done
- * combinationally on the input side, in front of the first stage register).
+ * Latency: 18 cycles, two for the normalisation (the leading one found, then
+ * s_t = ({s, 15'b0} >> e)[15:0], one shifter for both directions) and one per
+ * division stage: m_axis_tvalid rises 18 clock edges after the edge that
+ * accepted the input.
  */
 module recip_unit #
 (
@@ -67,39 +68,69 @@ initial begin
     end
 end
 
-// ---------------------------------------------------------------- normalise (combinational, input side)
-reg [E_WIDTH-1:0] lead;
-reg [Q_WIDTH-1:0] s_norm;
-integer i;
-
-always @* begin
-    lead = {E_WIDTH{1'b0}};
-    for (i = 0; i < S_WIDTH; i = i + 1) begin
-        if (s_axis_tdata[i]) begin
-            lead = i[E_WIDTH-1:0];
-        end
-    end
-    if (lead >= 5'd15) begin
-        s_norm = Q_WIDTH'({{(31-S_WIDTH){1'b0}}, s_axis_tdata} >> (lead - 5'd15));
-    end else begin
-        s_norm = Q_WIDTH'({{(31-S_WIDTH){1'b0}}, s_axis_tdata} << (5'd15 - lead));
-    end
-end
-
-wire s_zero = s_axis_tdata == {S_WIDTH{1'b0}};
-
 // ---------------------------------------------------------------- pipeline
 wire advance = !m_axis_tvalid || m_axis_tready;
 
 assign s_axis_tready = advance;
 
+// normalisation stage 1: the leading one of s, written flat (bit i is the leading one when no
+// higher bit is set; e's bit b is the OR of the leading-one flags at positions with bit b set)
+// rather than as a priority chain, so that the encoder is a few levels deep
+reg [S_WIDTH-1:0] is_lead;
+reg [E_WIDTH-1:0] lead;
+integer i, b;
+
+always @* begin
+    for (i = 0; i < S_WIDTH; i = i + 1) begin
+        is_lead[i] = s_axis_tdata[i] && (s_axis_tdata >> (i + 1)) == {S_WIDTH{1'b0}};
+    end
+    for (b = 0; b < E_WIDTH; b = b + 1) begin
+        lead[b] = 1'b0;
+        for (i = 0; i < S_WIDTH; i = i + 1) begin
+            if ((i >> b) % 2 == 1) begin
+                lead[b] = lead[b] | is_lead[i];
+            end
+        end
+    end
+end
+
+reg n1_valid_reg;
+reg n1_zero_reg;
+reg [E_WIDTH-1:0] n1_lead_reg;
+reg [S_WIDTH-1:0] n1_s_reg;
+reg [SIDE_WIDTH-1:0] n1_side_reg;
+
+// normalisation stage 2: s_t = (s << 15) >> e puts the leading one at bit 15 for every e
+wire [S_WIDTH+14:0] n1_shifted = {n1_s_reg, 15'd0} >> n1_lead_reg;
+reg [ROW_WIDTH-1:0] n2_row_reg;
+
+always @(posedge clk) begin
+    if (advance) begin
+        n1_valid_reg <= s_axis_tvalid;
+        n1_zero_reg <= s_axis_tdata == {S_WIDTH{1'b0}};
+        n1_lead_reg <= lead;
+        n1_s_reg <= s_axis_tdata;
+        n1_side_reg <= {s_axis_tlast, s_axis_tuser};
+        n2_row_reg <= {n1_valid_reg, n1_zero_reg, n1_lead_reg, n1_shifted[Q_WIDTH-1:0],
+                       R_WIDTH'((1 << 15) - 1), {Q_WIDTH{1'b0}}, n1_side_reg};
+    end
+    if (rst) begin
+        n1_valid_reg <= 1'b0;
+        n2_row_reg[ROW_WIDTH-1] <= 1'b0;
+    end
+end
+
+// the bits of s shifted out below s_t
+// verilator lint_off UNUSED
+wire unused_shifted = &{1'b0, n1_shifted[S_WIDTH+14:Q_WIDTH]};
+// verilator lint_on UNUSED
+
+// ---------------------------------------------------------------- division
 // row layout helpers
 `define ROW_VALID(r) r[ROW_WIDTH-1]
-wire [ROW_WIDTH-1:0] row_in = {s_axis_tvalid, s_zero, s_zero ? {E_WIDTH{1'b0}} : lead, s_norm,
-                               R_WIDTH'((1 << 15) - 1), {Q_WIDTH{1'b0}}, s_axis_tlast, s_axis_tuser};
 
 wire [ROW_WIDTH-1:0] row [0:STAGES];
-assign row[0] = row_in;
+assign row[0] = n2_row_reg;
 
 genvar k;
 generate

@@ -415,11 +415,25 @@ def rtl_parameters(module: str, preset_name: str, k_max: int) -> dict:
 
 
 # ------------------------------------------------------------------ RTL timing (rtl/kmem_core.v, docs/registers.md)
+CALPROB_LATENCY = 9  # rtl/calprob.v
+RECIP_LATENCY = 18  # rtl/recip_unit.v: 2 normalisation stages + 16 division stages
+
+
+def allocate_resp_latency(k_max: int) -> int:
+    """rtl/allocate_resp.v: input register, clog2(K_MAX) tree levels, the reciprocal, 3 output stages."""
+    return 1 + (k_max - 1).bit_length() + RECIP_LATENCY + 3
+
+
 def core_latency(k_max: int) -> int:
-    """kmem_core's pipeline latency: CalProb 9 + AllocateResp clog2(K_MAX) + 20."""
-    return 9 + (k_max - 1).bit_length() + 20
+    """kmem_core's pipeline latency: CalProb 9 + AllocateResp clog2(K_MAX) + 22."""
+    return CALPROB_LATENCY + allocate_resp_latency(k_max)
+
+
+# rtl/collect_stat.v: edges from taking a pass's last point to its first statistics word presented
+# (the accumulation pipeline drains, then the readout starts)
+COLLECT_STAT_READOUT_START = 4
 
 
 def pass_cycle_bound(n: int, k: int, k_max: int) -> int:
-    """kmem_top, memory at full rate: a pass takes at most N + 9 K + LATENCY + 32 cycles."""
-    return n + 9 * k + core_latency(k_max) + 32
+    """kmem_top, memory at full rate: a pass takes at most N + 9 K + LATENCY + 34 cycles."""
+    return n + 9 * k + core_latency(k_max) + 34

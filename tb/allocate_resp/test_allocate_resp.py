@@ -4,7 +4,6 @@ components, K = 1; throughput and the stated latency."""
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 
@@ -101,7 +100,7 @@ async def run_test_throughput_and_latency(dut):
     tb = TB(dut)
     await tb.reset()
     n, k = 60, tb.k_max
-    latency = math.ceil(math.log2(k)) + 20 if k > 1 else 20  # rtl/allocate_resp.v header
+    latency = spec.allocate_resp_latency(k)  # rtl/allocate_resp.v header
     v = em_values(tb.pr, np.random.default_rng(2), n, k)
     task = cocotb.start_soon(tb.run(v, 0, k))
     await first_transfer(dut, "s_axis")

@@ -30,7 +30,7 @@ from pymodel.core import ip, spec
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
-LATENCY = 9  # rtl/calprob.v header
+LATENCY = spec.CALPROB_LATENCY  # rtl/calprob.v header
 
 
 class TB(BaseTB):

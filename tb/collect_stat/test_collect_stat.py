@@ -112,10 +112,14 @@ async def run_test_throughput_and_latency(dut):
     await first_transfer(dut, "s_r_axis")
     _, cycles = await edges_until(dut, "s_r_axis", n - 1)
     assert cycles == n - 1, f"{n} points took {cycles + 1} cycles"
-    await RisingEdge(dut.clk)
-    assert int(dut.m_axis_tvalid.value) == 0
-    await RisingEdge(dut.clk)
-    assert int(dut.m_axis_tvalid.value) == 1, "first statistics word not presented 2 edges after the last point"
+    start = spec.COLLECT_STAT_READOUT_START
+    for edge in range(1, start + 1):
+        await RisingEdge(dut.clk)
+        want = int(edge == start)
+        assert int(dut.m_axis_tvalid.value) == want, (
+            f"edge {edge} after the last point: tvalid {int(dut.m_axis_tvalid.value)}, "
+            f"first statistics word due at edge {start}"
+        )
     await task
 
 

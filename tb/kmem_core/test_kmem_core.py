@@ -1,6 +1,6 @@
 """kmem_core: whole passes, K-means then EM, against pymodel.core.ip.run_pass integer for integer
 (the statistics block of numerics section 9); idle x backpressure; a real scene; the
-throughput bound N - 1 + LATENCY + 2 + (K + 1) * 8 cycles."""
+throughput bound N - 1 + LATENCY + 4 + (K + 1) * 8 cycles."""
 
 from __future__ import annotations
 
@@ -107,7 +107,7 @@ async def run_test_scene_schedule_and_throughput(dut):
             n = z.shape[0]
             await first_transfer(dut, "s_axis")
             _, edges = await edges_until(dut, "m_axis", (k + 1) * 8)
-            bound = n - 1 + latency + 2 + (k + 1) * 8
+            bound = n - 1 + latency + spec.COLLECT_STAT_READOUT_START + (k + 1) * 8
             assert edges <= bound, f"pass of {n} points took {edges} cycles, bound {bound}"
             dut._log.info("pass of %d points at K=%d: %d cycles (bound %d)", n, k, edges, bound)
         st = await task

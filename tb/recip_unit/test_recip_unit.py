@@ -14,10 +14,11 @@ from cocotbext.axi import AxiStreamFrame
 from common import STALLS, edges_until, first_transfer, run_module
 from common import TB as BaseTB
 
+from pymodel.core import spec
 from pymodel.core.ip import reciprocal
 
 HERE = Path(__file__).resolve().parent
-LATENCY = 16  # rtl/recip_unit.v header
+LATENCY = spec.RECIP_LATENCY  # rtl/recip_unit.v header
 
 
 class TB(BaseTB):
