@@ -124,14 +124,23 @@ assign m_axi_arvalid = arvalid_reg;
 assign err = err_reg;
 
 // ---------------------------------------------------------------- burst length
+// The next burst's length, min(beats left, MAX_BURST_LEN, beats to the 4 KiB boundary), is
+// registered (len_reg) and used one cycle after addr_reg and req_left_reg settle (len_fresh_reg):
+// a burst can be requested every other cycle at most, which keeps the length arithmetic out of
+// the request path and costs nothing while bursts are longer than two beats.
 wire [12:0] to_4k_bytes = 13'h1000 - {1'b0, addr_reg[11:0]};
 wire [12:0] to_4k = to_4k_bytes >> BSH;
 wire [12:0] lim = to_4k < 13'(MAX_BURST_LEN) ? to_4k : 13'(MAX_BURST_LEN);
 wire [MW-1:0] left = MW'(req_left_reg);
-wire [BLW-1:0] len = left < MW'(lim) ? BLW'(left) : BLW'(lim);
+wire [BLW-1:0] len_next = left < MW'(lim) ? BLW'(left) : BLW'(lim);
 
-wire issue = !flush_reg && req_left_reg != 0 && (!arvalid_reg || m_axi_arready)
+reg [BLW-1:0] len_reg;
+reg len_fresh_reg;
+wire [BLW-1:0] len = len_reg;
+
+wire issue = len_fresh_reg && !flush_reg && req_left_reg != 0 && (!arvalid_reg || m_axi_arready)
              && credit_reg >= CW'(len);
+wire accept_start = start && !busy && !cancel;
 
 // ---------------------------------------------------------------- R into the FIFO
 wire fifo_in_ready;
@@ -192,9 +201,12 @@ always @(posedge clk) begin
         flush_reg <= 1'b0;
     end
 
+    len_reg <= len_next;
+    len_fresh_reg <= !(issue || accept_start || cancel);
+
     // a cancel in the same cycle wins: a start beside it would leave flush set with beats to
     // request, which nothing would ever request (found by formal/axi_rd_dma.sby)
-    if (start && !busy && !cancel) begin
+    if (accept_start) begin
         addr_reg <= addr;
         req_left_reg <= beats;
         rcv_left_reg <= beats;
@@ -209,6 +221,7 @@ always @(posedge clk) begin
         arvalid_reg <= 1'b0;
         flush_reg <= 1'b0;
         err_reg <= 1'b0;
+        len_fresh_reg <= 1'b0;
     end
 end
 

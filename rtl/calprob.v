@@ -16,7 +16,7 @@
  * in the PE; a_shift (A_SHIFT) must be stable while they are written. mu, rstd
  * and w > 0 reach the PE on the write; A follows A_DELAY = 4 cycles later (its
  * products, shift and rounding each get a register), which is in time: the
- * first point after the write reads A at its stage 7.
+ * first point after the write reads A at its stage 10.
  * In K-means mode axis j's squared difference is shifted left by 2 * km_shift[j]
  * (KM_SHIFT: every axis in the finest axis' unit, docs/numerics.md section 5).
  * Parameters may be written only while no point is in the pipeline (the core
@@ -24,8 +24,10 @@
  * ignores.
  * The pipeline advances when its output register is free (backpressure stalls
  * it, nothing is lost). tlast passes through.
- * Latency: 9 cycles (d; products; u and D; phi look-up; two Phi products; A*Phi;
- * its shift; g rounded and saturated), from the input transfer to m_axis_tvalid.
+ * Latency: 13 cycles (d; products; u and D; the phi look-up and the ROM's output
+ * register; two Phi products, each rounded in a stage of its own; A*Phi in two
+ * halves and their sum; its shift; g rounded and saturated), from the input
+ * transfer to m_axis_tvalid.
  */
 module calprob #
 (
@@ -102,7 +104,7 @@ localparam PHI_AW = 9;
 localparam PHI_BW = 16;
 localparam N_LOOKUP = 3 * K_MAX;
 localparam N_ROM = (N_LOOKUP + 1) / 2;
-localparam STAGES = 9;
+localparam STAGES = 13;
 
 initial begin
     if (K_MAX < 1) begin
@@ -247,7 +249,7 @@ wire [PHI_BW-1:0] phi_unused = phi_data[2*N_ROM*PHI_BW-1 -: PHI_BW];
 `ifndef SYNTHESIS
 // The header's contracts, checked in simulation (docs/verification.md): parameters are written only
 // while no point is in the pipeline or entering it, A_SHIFT holds while they are written, and a
-// delayed A lands before any point has passed stage 6 (where it is read).
+// delayed A lands before any point has passed stage 9 (where it is read).
 reg contract_wr_reg;
 reg [5:0] contract_a_shift_reg;
 // the window in which A_SHIFT is read: from the first write until the last one's A is shifted
@@ -261,7 +263,7 @@ always @(posedge clk) begin
     if (!rst && contract_a_shift_read && contract_wr_reg && a_shift != contract_a_shift_reg) begin
         $fatal(1, "calprob: contract broken: A_SHIFT changed while the parameters were written (%m)");
     end
-    if (!rst && a_en_reg[3] && valid_reg[STAGES-1:5] != {(STAGES-5){1'b0}}) begin
+    if (!rst && a_en_reg[3] && valid_reg[STAGES-1:8] != {(STAGES-8){1'b0}}) begin
         $fatal(1, "calprob: A written after a point passed the stage that reads it (%m)");
     end
 end

@@ -4,7 +4,7 @@
 
 /*
  * One processing element of CalProb (docs/numerics.md sections 3, 4 and 5): the
- * value of one component for one point per clock, in 9 pipeline stages.
+ * value of one component for one point per clock, in 13 pipeline stages.
  *
  * For the point z:
  *   d[j]  = z[j] - (mu[j] << SH_MU)
@@ -21,10 +21,14 @@
  * The phi table is outside the PE (rtl/phi_rom.v, shared by two look-ups):
  * phi_addr is the stage-3 index, clamped to the last entry, which reads 0 like
  * every index beyond the table (pymodel/core/spec.py checks it); phi_data is the
- * ROM's output register, read with the same enable: stage 4.
- * Stages (registers named <what>_q<stage>): 1 diff; 2 prod; 3 u and dist;
- * 4 phi (the ROM) and far; 5 phi01; 6 big_phi; 7 g_full; 8 g shifted (rnd_inst); 9 out. Every stage moves
- * on `advance` (CalProb's pipeline control); the PE has no valid bits of its own.
+ * ROM's output register, read with the same enable: stage 5 (stage 4 is the
+ * block RAM's own read register).
+ * Stages (registers named <what>_q<stage>): 1 |d| and the product's second operand; 2 prod; 3 u and dist; 4 the ROM read and far;
+ * 5 phi (the ROM's output register); 6 phi0 phi1; 7 phi01 rounded; 8 phi01 phi2; 9 Phi rounded;
+ * 10 A Phi in two 16-bit halves; 11 their sum g_full; 12 g shifted (rnd_inst); 13 out.
+ * Every product has a register on both sides and its rounding a stage of its own (as a DSP's
+ * M and P registers would), so no stage holds more than one multiplier or one adder.
+ * Every stage moves on `advance` (CalProb's pipeline control); the PE has no valid bits of its own.
  * The parameters (mu, rstd, whether w > 0) are written on wr_en, the amplitude
  * A = w rstd0 rstd1 rstd2 formed by CalProb on wr_a_en (a few cycles later).
  */
@@ -130,52 +134,61 @@ always @(posedge clk) begin
     end
 end
 
-// stage 1: d = z - mu
-reg signed [BW_D-1:0] diff_q1 [0:2];
+// stage 1: |d| = |z - mu| and the product's second operand (rstd in EM, |d| in K-means)
+reg [BW_D-1:0] mag_q1 [0:2];
+reg [BW_MB-1:0] mb_q1 [0:2];
 // stage 2: |d| * rstd (EM) or |d| * |d| (K-means), one multiplier per axis
 reg [BW_M-1:0] prod_q2 [0:2];
 // stage 3: u (EM) and D (K-means)
 reg [BW_UI-1:0] u_q3 [0:2];
 reg [BW_DIST-1:0] dist_q3;
-// stage 4: phi (the ROM's registers) and the far word
-wire [PHI_BW-1:0] phi_q4 [0:2];
-reg [BW_L-1:0] far_q4, far_q5, far_q6, far_q7, far_q8;
-// stage 5: phi0 phi1, phi2; stage 6: Phi; stage 7: A Phi; stage 8: A Phi shifted (rnd_inst's
-// register); stage 9: the output word
-reg [PHI_BW-1:0] phi01_q5, phi2_q5;
-reg [PHI_BW-1:0] big_phi_q6;
-reg [BW_A+PHI_BW-1:0] g_full_q7;
-reg [BW_DIST-1:0] dist_q4, dist_q5, dist_q6, dist_q7, dist_q8;
-reg [BW_V-1:0] out_q9;
+// stage 5: phi (the ROM's output registers); far and dist wait beside the phi chain
+wire [PHI_BW-1:0] phi_q5 [0:2];
+reg [BW_L-1:0] far_q [4:12];
+reg [BW_DIST-1:0] dist_q [4:12];
+// stages 6-9: phi0 phi1 and phi2; phi01 rounded; phi01 phi2; Phi rounded
+reg [2*PHI_BW-1:0] t_q6;
+reg [PHI_BW-1:0] phi2_q6, phi2_q7;
+reg [PHI_BW-1:0] phi01_q7;
+reg [2*PHI_BW-1:0] big_q8;
+reg [PHI_BW-1:0] big_phi_q9;
+// stage 10: A Phi as two partial products (A's low and high halves); stage 11: their sum;
+// stage 12: its shift (rnd_inst's register); stage 13: the output word
+localparam BW_AL = BW_A / 2;
+localparam BW_AH = BW_A - BW_AL;
+reg [BW_AL+PHI_BW-1:0] g_lo_q10;
+reg [BW_AH+PHI_BW-1:0] g_hi_q10;
+reg [BW_A+PHI_BW-1:0] g_full_q11;
+reg [BW_V-1:0] out_q13;
 
 genvar j;
 generate
     for (j = 0; j < 3; j = j + 1) begin : gen_dim
         wire signed [BW_Z-1:0] zj = z[j*BW_Z +: BW_Z];
         wire signed [BW_D-1:0] mu_g = BW_D'(mu_reg[j]) <<< SH_MU;
-        wire [BW_D-1:0] mag = diff_q1[j][BW_D-1] ? BW_D'(-diff_q1[j]) : BW_D'(diff_q1[j]);
-        wire [BW_MB-1:0] m_b = alg ? BW_MB'(mag) : BW_MB'(rstd_reg[j]);
+        // |d| from the two differences formed side by side: one subtractor and a multiplexer deep
+        wire signed [BW_D-1:0] d_pos = BW_D'(zj) - mu_g;
+        wire signed [BW_D-1:0] d_neg = mu_g - BW_D'(zj);
+        wire [BW_D-1:0] mag = d_pos[BW_D-1] ? BW_D'(d_neg) : BW_D'(d_pos);
         wire [BW_P-1:0] p2 = prod_q2[j][BW_P-1:0];  // EM: < 2^BW_P
         wire [BW_P+16:0] u_full = SH_U > 0 ? ({17'd0, p2} + ((BW_P+17)'(1) << (SH_U > 0 ? SH_U - 1 : 0))) >> SH_U
                                            : {17'd0, p2} << (SH_U < 0 ? -SH_U : 0);
         wire [BW_UI-1:0] idx_full = u_q3[j] >> SH_LUT;
         assign phi_addr[j*PHI_AW +: PHI_AW] = PHI_AW'(idx_full > IDX_LAST ? IDX_LAST : idx_full);
-        assign phi_q4[j] = phi_data[j*PHI_BW +: PHI_BW];
+        assign phi_q5[j] = phi_data[j*PHI_BW +: PHI_BW];
         always @(posedge clk) begin
             if (advance) begin
-                diff_q1[j] <= BW_D'(zj) - mu_g;
-                prod_q2[j] <= BW_M'(mag) * BW_M'(m_b);
+                mag_q1[j] <= mag;
+                mb_q1[j] <= alg ? BW_MB'(mag) : BW_MB'(rstd_reg[j]);
+                prod_q2[j] <= BW_M'(mag_q1[j]) * BW_M'(mb_q1[j]);
                 u_q3[j] <= u_full > (BW_P+17)'(U_MAX) ? U_MAX : u_full[BW_UI-1:0];
             end
         end
     end
 endgenerate
 
-wire [2*PHI_BW-1:0] t_full = phi_q4[0] * phi_q4[1];
-wire [2*PHI_BW-1:0] big_full = phi01_q5 * phi2_q5;
-wire [BW_A+PHI_BW-1:0] g_prod = a_reg * big_phi_q6;
-// g = sat(rnd(A Phi, g_shift), BW_G), its shift registered (stage 8)
-wire [BW_G-1:0] g_q9;
+// g = sat(rnd(A Phi, g_shift), BW_G), its shift registered (stage 12)
+wire [BW_G-1:0] g_q13;
 
 rnd_shift #(
     .IN_WIDTH(BW_A + PHI_BW),
@@ -185,9 +198,9 @@ rnd_shift #(
 rnd_inst (
     .clk(clk),
     .en(advance),
-    .x(g_full_q7),
+    .x(g_full_q11),
     .shift(g_shift),
-    .out(g_q9)
+    .out(g_q13)
 );
 
 localparam [2*PHI_BW-1:0] PHI_HALF = (2*PHI_BW)'(1) << (PHI_BW - 1);
@@ -199,28 +212,31 @@ wire [BW_DIST-1:0] dsq2 = BW_DIST'(prod_q2[2]) << {km_shift[5:4], 1'b0};
 wire [BW_L-1:0] idx_sum = BW_L'(phi_addr[0 +: PHI_AW]) + BW_L'(phi_addr[PHI_AW +: PHI_AW])
                         + BW_L'(phi_addr[2*PHI_AW +: PHI_AW]);
 
+integer st;
+
 always @(posedge clk) begin
     if (advance) begin
         dist_q3 <= dsq0 + dsq1 + dsq2;
-        dist_q4 <= dist_q3;
-        far_q4 <= live_reg ? idx_sum : L_DEAD;
-        phi01_q5 <= PHI_BW'((t_full + PHI_HALF) >> PHI_BW);
-        phi2_q5 <= phi_q4[2];
-        far_q5 <= far_q4;
-        dist_q5 <= dist_q4;
-        big_phi_q6 <= PHI_BW'((big_full + PHI_HALF) >> PHI_BW);
-        far_q6 <= far_q5;
-        dist_q6 <= dist_q5;
-        g_full_q7 <= g_prod;
-        far_q7 <= far_q6;
-        dist_q7 <= dist_q6;
-        far_q8 <= far_q7;
-        dist_q8 <= dist_q7;
-        out_q9 <= alg ? BW_V'(dist_q8) : BW_V'({far_q8, g_q9});
+        dist_q[4] <= dist_q3;
+        far_q[4] <= live_reg ? idx_sum : L_DEAD;
+        for (st = 5; st <= 12; st = st + 1) begin
+            dist_q[st] <= dist_q[st-1];
+            far_q[st] <= far_q[st-1];
+        end
+        t_q6 <= phi_q5[0] * phi_q5[1];
+        phi2_q6 <= phi_q5[2];
+        phi01_q7 <= PHI_BW'((t_q6 + PHI_HALF) >> PHI_BW);
+        phi2_q7 <= phi2_q6;
+        big_q8 <= phi01_q7 * phi2_q7;
+        big_phi_q9 <= PHI_BW'((big_q8 + PHI_HALF) >> PHI_BW);
+        g_lo_q10 <= a_reg[BW_AL-1:0] * big_phi_q9;
+        g_hi_q10 <= a_reg[BW_A-1:BW_AL] * big_phi_q9;
+        g_full_q11 <= ((BW_A+PHI_BW)'(g_hi_q10) << BW_AL) + (BW_A+PHI_BW)'(g_lo_q10);
+        out_q13 <= alg ? BW_V'(dist_q[12]) : BW_V'({far_q[12], g_q13});
     end
 end
 
-assign out = out_q9;
+assign out = out_q13;
 
 endmodule
 

@@ -14,8 +14,8 @@
  * (one collect_stat_acc per component, gen_acc[k]). The same in K-means and
  * EM mode (K-means sends one-hot r = 2^BW_R - 1).
  * One point per clock when both streams are valid and the output is idle.
- * The accumulation is a three-stage pipeline (z^2 and r registered, then the
- * products, then the adders): a point is in the accumulators two edges after
+ * The accumulation is a five-stage pipeline (z and r registered twice; z^2;
+ * the products; the adders): a point is in the accumulators four edges after
  * the edge that took it.
  *
  * After the point with tlast, the statistics block is streamed out as 64-bit
@@ -24,9 +24,9 @@
  * points, 0 x 6; tlast on its last word. The accumulators are cleared when
  * the last word is taken (and by rst), so the next pass starts at zero; no
  * point is accepted during the readout.
- * Latency: the first statistics word is presented 4 clock edges after the edge
- * that accepted the tlast point (two for the accumulation pipeline to drain, one
- * to see it empty, one to load the output register); the readout then takes
+ * Latency: the first statistics word is presented 6 clock edges after the edge
+ * that accepted the tlast point (four for the accumulation pipeline to drain,
+ * one to see it empty, one to load the output register); the readout then takes
  * (k_active + 1) * 8 cycles without stalls.
  */
 module collect_stat #
@@ -106,34 +106,36 @@ assign s_z_axis_tready = !readout_reg && s_r_axis_tvalid;
 
 wire [IW-1:0] last_idx = {1'b0, k_active, 3'b111};  // (k_active + 1) * 8 - 1
 wire out_free = !m_valid_reg || m_axis_tready;
-reg pipe1_reg, pipe2_reg;  // a point is in accumulation stage 1 / 2 (stage 3 is the accumulators)
-wire emit = readout_reg && !pipe1_reg && !pipe2_reg && out_free && (idx_reg <= last_idx);
+reg [3:0] pipe_reg;  // a point is in accumulation stage 1, 2, 3, 4 (bit 0 first; 5: the accumulators)
+wire emit = readout_reg && pipe_reg == 4'd0 && out_free && (idx_reg <= last_idx);
 wire finish = m_valid_reg && m_axis_tready && m_last_reg;
 
 // ---------------------------------------------------------------- accumulators
-// stage 1, once for all components: the point's coordinates and their squares
-reg [3*BW_Z-1:0] z1_reg;
-reg [6*BW_Z-1:0] zsq1_reg;
+// stages 1 to 3, once for all components: the point's coordinates twice (a register straight after
+// the point FIFO's block RAM, which can be its output register, then one the tools can place by the
+// multipliers), then their squares
+reg [3*BW_Z-1:0] z1_reg, z2_reg, z3_reg;
+reg [6*BW_Z-1:0] zsq3_reg;
 
 genvar j, k;
 generate
     for (j = 0; j < 3; j = j + 1) begin : gen_axis
-        wire signed [BW_Z-1:0] zj = s_z_axis_tdata[j*BW_Z +: BW_Z];
+        wire signed [BW_Z-1:0] zj = z2_reg[j*BW_Z +: BW_Z];
         wire signed [2*BW_Z-1:0] sq = zj * zj;  // >= 0
 
         always @(posedge clk) begin
-            z1_reg[j*BW_Z +: BW_Z] <= zj;
-            zsq1_reg[j*2*BW_Z +: 2*BW_Z] <= sq;
+            zsq3_reg[j*2*BW_Z +: 2*BW_Z] <= sq;
         end
     end
 endgenerate
 
 always @(posedge clk) begin
-    pipe1_reg <= take;
-    pipe2_reg <= pipe1_reg;
+    z1_reg <= s_z_axis_tdata;
+    z2_reg <= z1_reg;
+    z3_reg <= z2_reg;
+    pipe_reg <= {pipe_reg[2:0], take};
     if (rst) begin
-        pipe1_reg <= 1'b0;
-        pipe2_reg <= 1'b0;
+        pipe_reg <= 4'd0;
     end
 end
 
@@ -156,8 +158,8 @@ generate
             .en(take && k < k_active),
             .clear(finish || rst),
             .r(s_r_axis_tdata[k*BW_R +: BW_R]),
-            .z1(z1_reg),
-            .zsq1(zsq1_reg),
+            .z3(z3_reg),
+            .zsq3(zsq3_reg),
             .rec(rec_bits[k])
         );
     end

@@ -188,33 +188,64 @@ kmem_regs #(
 assign irq = reg_irq;
 
 // ---------------------------------------------------------------- configuration check
-localparam [64:0] SPACE = 65'd1 << ADDR_WIDTH;
+// In two steps, so that no path is longer than one adder: every cycle, the registers below take
+// each buffer's end address (its base's low ADDR_WIDTH bits plus its size) and the simple tests;
+// in S_CHECK, the cycle after START, the ends are compared with 2^ADDR_WIDTH. The configuration
+// registers cannot change from the START write on (kmem_regs refuses writes while busy, and
+// `start` comes a cycle after the write), so the registers are current in S_CHECK.
+localparam AW1 = ADDR_WIDTH + 1;
 
-wire k_ok = k_cfg != 16'd0 && k_cfg <= 16'(K_MAX);
-wire n_ok = n_cfg != 32'd0 && n_cfg <= (32'd1 << LOG2_N_MAX);
 wire [63:0] pts_bytes = 64'(n_cfg) * PB;
 wire [63:0] par_bytes = 64'(k_cfg) * RB;
 wire [63:0] stat_bytes = (64'(k_cfg) + 64'd1) * 64;
 
-function buf_ok;
+// a buffer at `a` of `size` bytes fits below 2^ADDR_WIDTH iff a < 2^ADDR_WIDTH,
+// size <= 2^ADDR_WIDTH (so size < 2^(ADDR_WIDTH+1) keeps all its bits) and end = a + size <= 2^ADDR_WIDTH
+function [AW1+2:0] buf_step1;  // {aligned and a, size small enough, end (ADDR_WIDTH + 2 bits)}
     input [63:0] a, size;
-    reg [64:0] e;
     begin
-        e = {1'b0, a} + {1'b0, size};
-        buf_ok = a[5:0] == 6'd0 && e <= SPACE;
+        buf_step1 = {a[5:0] == 6'd0 && (a >> ADDR_WIDTH) == 64'd0, (size >> AW1) == 64'd0,
+                     {1'b0, 1'b0, a[ADDR_WIDTH-1:0]} + (AW1+1)'(size[ADDR_WIDTH:0])};
     end
 endfunction
 
-wire cfg_ok = k_ok && n_ok && buf_ok(pts_addr, pts_bytes) && buf_ok(par_addr, par_bytes)
-              && buf_ok(stat_addr, stat_bytes);
+function buf_step2;
+    input [AW1+2:0] st;
+    reg [AW1:0] e;
+    begin
+        e = st[AW1:0];
+        // e <= 2^ADDR_WIDTH
+        buf_step2 = st[AW1+2] && st[AW1+1]
+                    && (e[AW1:ADDR_WIDTH] == 2'b00 || (e[AW1:ADDR_WIDTH] == 2'b01 && e[ADDR_WIDTH-1:0] == 0));
+    end
+endfunction
+
+reg k_ok_reg, n_ok_reg;
+reg [AW1+2:0] pts_chk_reg, par_chk_reg, stat_chk_reg;
+reg [LEN_WIDTH-1:0] par_beats_reg, pts_beats_reg;
+reg [SLW-1:0] stat_beats_reg;
+
+always @(posedge clk) begin
+    k_ok_reg <= k_cfg != 16'd0 && k_cfg <= 16'(K_MAX);
+    n_ok_reg <= n_cfg != 32'd0 && n_cfg <= (32'd1 << LOG2_N_MAX);
+    pts_chk_reg <= buf_step1(pts_addr, pts_bytes);
+    par_chk_reg <= buf_step1(par_addr, par_bytes);
+    stat_chk_reg <= buf_step1(stat_addr, stat_bytes);
+    par_beats_reg <= LEN_WIDTH'((32'(k_cfg) * RB + BYTES - 1) >> BSH);
+    pts_beats_reg <= LEN_WIDTH'((n_cfg * PB + BYTES - 1) >> BSH);
+    stat_beats_reg <= SLW'(((32'(k_cfg) + 1) * 64) >> BSH);
+end
+
+wire cfg_ok = k_ok_reg && n_ok_reg && buf_step2(pts_chk_reg) && buf_step2(par_chk_reg)
+              && buf_step2(stat_chk_reg);
 
 wire [KW-1:0] k_active = KW'(k_cfg);
-wire [LEN_WIDTH-1:0] par_beats = LEN_WIDTH'((32'(k_cfg) * RB + BYTES - 1) >> BSH);
-wire [LEN_WIDTH-1:0] pts_beats = LEN_WIDTH'((n_cfg * PB + BYTES - 1) >> BSH);
-wire [SLW-1:0] stat_beats = SLW'(((32'(k_cfg) + 1) * 64) >> BSH);
+wire [LEN_WIDTH-1:0] par_beats = par_beats_reg;
+wire [LEN_WIDTH-1:0] pts_beats = pts_beats_reg;
+wire [SLW-1:0] stat_beats = stat_beats_reg;
 
 // ---------------------------------------------------------------- sequencer
-localparam [2:0] S_IDLE = 3'd0, S_PARAM = 3'd1, S_POINTS = 3'd2, S_ABORT = 3'd3, S_END = 3'd4;
+localparam [2:0] S_IDLE = 3'd0, S_PARAM = 3'd1, S_POINTS = 3'd2, S_ABORT = 3'd3, S_END = 3'd4, S_CHECK = 3'd5;
 reg [2:0] state_reg;
 reg wr_started_reg;
 reg [KW+3:0] word_cnt_reg;
@@ -223,13 +254,13 @@ wire dma_busy, dma_err, pl_busy, up_busy, wr_busy, wr_err;
 wire core_valid, core_ready, core_last;
 wire [63:0] core_data;
 
-wire go = state_reg == S_IDLE && start;
+wire go = state_reg == S_CHECK && cfg_ok;
 wire param_done = state_reg == S_PARAM && !dma_err && !dma_busy && !pl_busy;
-// One read engine serves both reads: it starts on the parameter block at `go` (from S_IDLE) and on
+// One read engine serves both reads: it starts on the parameter block at `go` (from S_CHECK) and on
 // the point buffer at `param_done` (from S_PARAM). The address and length are selected by the state
 // the engine is started FROM, one step ahead: S_PARAM selects the points, every other state the
 // parameters.
-wire dma_start = (go && cfg_ok) || param_done;
+wire dma_start = go || param_done;
 wire [ADDR_WIDTH-1:0] dma_addr = state_reg == S_PARAM ? pts_addr[ADDR_WIDTH-1:0] : par_addr[ADDR_WIDTH-1:0];
 wire [LEN_WIDTH-1:0] dma_beats = state_reg == S_PARAM ? pts_beats : par_beats;
 // A read error cancels the pass before the writer starts. It cannot come later: the core presents
@@ -261,13 +292,17 @@ always @(posedge clk) begin
                 busy_reg <= 1'b1;
                 pass_begin_reg <= 1'b1;
                 cycles_reg <= 32'd0;
-                err_cfg_reg <= !cfg_ok;
+                err_cfg_reg <= 1'b0;
                 err_rd_reg <= 1'b0;
                 err_wr_reg <= 1'b0;
                 wr_started_reg <= 1'b0;
                 word_cnt_reg <= {(KW+4){1'b0}};
-                state_reg <= cfg_ok ? S_PARAM : S_END;
+                state_reg <= S_CHECK;
             end
+        end
+        S_CHECK: begin
+            err_cfg_reg <= !cfg_ok;
+            state_reg <= cfg_ok ? S_PARAM : S_END;
         end
         S_PARAM: begin
             if (dma_cancel) begin
@@ -350,7 +385,7 @@ param_load #(
     .DATA_WIDTH(DATA_WIDTH), .K_MAX(K_MAX), .BW_MU(BW_MU), .BW_RSTD(BW_RSTD), .BW_PI(BW_PI), .EB(EBP)
 ) param_load_inst (
     .clk(clk), .rst(dp_rst),
-    .start(go && cfg_ok), .k(k_active), .busy(pl_busy),
+    .start(go), .k(k_active), .busy(pl_busy),
     .s_axis_tdata(beat_data), .s_axis_tvalid(beat_valid && state_reg == S_PARAM), .s_axis_tready(pl_ready),
     .param_wr_en(param_wr_en), .param_wr_k(param_wr_k), .param_wr_mu(param_wr_mu),
     .param_wr_rstd(param_wr_rstd), .param_wr_w(param_wr_w)

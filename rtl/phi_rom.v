@@ -4,15 +4,18 @@
 
 /*
  * The phi table of CalProb (docs/numerics.md section 3) as a dual-port ROM
- * with synchronous, enabled reads: data_x <= PHI[addr_x] on a clock edge with
- * en high, held otherwise. One block RAM (RAMB18, 512 x 16 in true dual-port
- * mode) serves two look-ups per point; CalProb shares each ROM between two
- * of its 3 * K_MAX look-ups.
+ * with synchronous, enabled, registered reads: on a clock edge with en high
+ * the array is read (PHI[addr_x]) and the word read at the previous such edge
+ * moves to data_x; held otherwise. One block RAM (RAMB18, 512 x 16 in true
+ * dual-port mode, its output register in use: DOA_REG / DOB_REG, ECP5's
+ * OUTREG) serves two look-ups per point; CalProb shares each ROM between two
+ * of its 3 * K_MAX look-ups. Without the output register a block RAM's
+ * clock-to-out alone takes most of a 4 ns cycle.
  * The contents, PHI_SIZE, PHI_BW and PHI_AW come from rtl/phi_lut.vh, which
  * `game spec --phi-vh` generates from pymodel/core/spec.json; the port widths are
  * parameters so that instantiating modules can declare them, and must equal
  * the table's.
- * Latency: 1 cycle.
+ * Latency: 2 cycles (two edges with en high).
  */
 module phi_rom #
 (
@@ -37,10 +40,14 @@ initial begin
     end
 end
 
+reg [DATA_WIDTH-1:0] read_a_reg, read_b_reg;
+
 always @(posedge clk) begin
     if (en) begin
-        data_a <= phi_mem[addr_a];
-        data_b <= phi_mem[addr_b];
+        read_a_reg <= phi_mem[addr_a];
+        read_b_reg <= phi_mem[addr_b];
+        data_a <= read_a_reg;
+        data_b <= read_b_reg;
     end
 end
 

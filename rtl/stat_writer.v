@@ -108,8 +108,14 @@ reg [LEN_WIDTH-1:0] aw_left_reg;
 reg [ADDR_WIDTH-1:0] awaddr_reg;
 reg [7:0] awlen_reg;
 reg awvalid_reg;
-wire [BLW-1:0] aw_len = burst_len(aw_addr_reg[11:0], aw_left_reg);
-wire aw_issue = aw_left_reg != 0 && (!awvalid_reg || m_axi_awready);
+// Each channel's next burst length is registered (aw_len_reg, w_len_reg) and used one cycle
+// after the address and the count it comes from settle (*_len_fresh_reg): the length arithmetic
+// stays out of the request and data paths. AW may then issue every other cycle (it runs ahead);
+// W waits a cycle only when a burst of one beat is followed at once by another.
+reg [BLW-1:0] aw_len_reg;
+reg aw_len_fresh_reg;
+wire [BLW-1:0] aw_len = aw_len_reg;
+wire aw_issue = aw_len_fresh_reg && aw_left_reg != 0 && (!awvalid_reg || m_axi_awready);
 
 assign m_axi_awid = {ID_WIDTH{1'b0}};
 assign m_axi_awaddr = awaddr_reg;
@@ -125,12 +131,15 @@ reg [BLW-1:0] w_burst_reg;          // beats left in the current burst
 reg [LW-1:0] lane_reg;
 reg [DATA_WIDTH-1:0] wdata_reg;
 reg wlast_reg, wvalid_reg;
-wire [BLW-1:0] w_len = burst_len(w_addr_reg[11:0], w_left_reg);
+reg [BLW-1:0] w_len_reg;
+reg w_len_fresh_reg;
+wire [BLW-1:0] w_len = w_len_reg;
 
 wire beat_done = WPB == 1 || lane_reg == LW'(WPB - 1);
 wire w_free = !wvalid_reg || m_axi_wready;
 wire active = w_left_reg != 0 || w_burst_reg != 0;
-assign s_axis_tready = active && (!beat_done || w_free);
+// a beat that starts a burst needs its length
+assign s_axis_tready = active && (!beat_done || (w_free && (w_burst_reg != 0 || w_len_fresh_reg)));
 wire take = s_axis_tvalid && s_axis_tready;
 wire emit = take && beat_done;
 
@@ -175,7 +184,14 @@ generate
     end
 endgenerate
 
+wire accept_start = start && !busy;
+
 always @(posedge clk) begin
+    aw_len_reg <= burst_len(aw_addr_reg[11:0], aw_left_reg);
+    aw_len_fresh_reg <= !(aw_issue || accept_start);
+    w_len_reg <= burst_len(w_addr_reg[11:0], w_left_reg);
+    w_len_fresh_reg <= !((emit && w_burst_reg == 0) || accept_start);
+
     b_pending_reg <= b_pending_reg + LEN_WIDTH'(aw_issue) - LEN_WIDTH'(m_axi_bvalid);
     if (m_axi_bvalid && m_axi_bresp[1]) begin
         err_reg <= 1'b1;
@@ -211,7 +227,7 @@ always @(posedge clk) begin
         wvalid_reg <= 1'b0;
     end
 
-    if (start && !busy) begin
+    if (accept_start) begin
         aw_addr_reg <= addr;
         aw_left_reg <= beats;
         w_addr_reg <= addr;
@@ -231,6 +247,8 @@ always @(posedge clk) begin
         wlast_reg <= 1'b0;
         b_pending_reg <= {LEN_WIDTH{1'b0}};
         err_reg <= 1'b0;
+        aw_len_fresh_reg <= 1'b0;
+        w_len_fresh_reg <= 1'b0;
     end
 end
 

@@ -67,6 +67,56 @@ def test_levels_through_an_unregistered_dsp():
     assert timing.logic_levels(_netlist(cells), "top", {"u": "m"})["modules"]["m"]["levels"] == 3
 
 
+def _ebr(do_a):
+    conns = {"CLKA": [1], "CLKB": [1], "CEA": [2], "OCEA": ["1"], "OCEB": ["1"]}
+    dirs = {"CLKA": "input", "CLKB": "input", "CEA": "input", "OCEA": "input", "OCEB": "input"}
+    for i in range(18):
+        conns[f"DOA{i}"] = [do_a[i]] if i < len(do_a) else [100 + i]
+        dirs[f"DOA{i}"] = "output"
+    return _cell("DP16KD", conns, dirs, {"REGMODE_A": "NOREG", "REGMODE_B": "NOREG"})
+
+
+def _tff(d, q, ce=3, clk=1, lsr="0"):
+    return _cell("TRELLIS_FF", {"CLK": [clk], "CE": [ce], "LSR": [lsr], "DI": [d], "Q": [q]},
+                 {"CLK": "input", "CE": "input", "LSR": "input", "DI": "input", "Q": "output"},
+                 {"CEMUX": "CE", "CLKMUX": "CLK", "GSR": "DISABLED", "REGSET": "RESET"})
+
+
+def _ecp5_netlist(cells):
+    return {"modules": {"timing_harness": {"cells": cells, "netnames": {}, "ports": {}}}}
+
+
+def test_ebr_output_register_packed_when_it_is_the_same_circuit():
+    # two used read bits, each into one flip-flop with the RAM's clock and a shared enable: packed
+    cells = {"ram": _ebr([10, 11]), "f0": _tff(10, 20), "f1": _tff(11, 21), "use": _lut([20], 30)}
+    packed = timing.pack_ebr_outreg(_ecp5_netlist(cells))
+    assert packed == [{"ram": "ram", "port": "A", "bits": 2}]
+    assert "f0" not in cells and "f1" not in cells
+    ram = cells["ram"]
+    assert ram["parameters"]["REGMODE_A"] == "OUTREG" and ram["parameters"]["REGMODE_B"] == "NOREG"
+    assert ram["connections"]["DOA0"] == [20] and ram["connections"]["DOA1"] == [21]
+    assert ram["connections"]["OCEA"] == [3]
+
+
+@pytest.mark.parametrize("case", ["fanout", "reset", "other_clock", "two_enables", "logic_between"])
+def test_ebr_output_register_left_alone(case):
+    cells = {"ram": _ebr([10, 11]), "f0": _tff(10, 20), "f1": _tff(11, 21)}
+    if case == "fanout":  # the read bit also feeds logic
+        cells["use"] = _lut([10], 30)
+    elif case == "reset":
+        cells["f1"] = _tff(11, 21, lsr=5)
+    elif case == "other_clock":
+        cells["f1"] = _tff(11, 21, clk=7)
+    elif case == "two_enables":
+        cells["f1"] = _tff(11, 21, ce=4)
+    else:  # a LUT between the RAM and the flip-flop
+        cells["l"] = _lut([11], 12)
+        cells["f1"] = _tff(12, 21)
+    before = json.dumps(cells, sort_keys=True)
+    assert timing.pack_ebr_outreg(_ecp5_netlist(cells)) == []
+    assert json.dumps(cells, sort_keys=True) == before
+
+
 def test_harness_registers_every_port():
     text = timing.harness("dut_mod", {"W": 3}, [("clk", "input", 1), ("a", "input", 3), ("b", "input", 1),
                                                 ("y", "output", 2)])

@@ -415,7 +415,7 @@ def rtl_parameters(module: str, preset_name: str, k_max: int) -> dict:
 
 
 # ------------------------------------------------------------------ RTL timing (rtl/kmem_core.v, docs/registers.md)
-CALPROB_LATENCY = 9  # rtl/calprob.v
+CALPROB_LATENCY = 13  # rtl/calprob.v
 RECIP_LATENCY = 18  # rtl/recip_unit.v: 2 normalisation stages + 16 division stages
 
 
@@ -425,15 +425,15 @@ def allocate_resp_latency(k_max: int) -> int:
 
 
 def core_latency(k_max: int) -> int:
-    """kmem_core's pipeline latency: CalProb 9 + AllocateResp clog2(K_MAX) + 22."""
+    """kmem_core's pipeline latency: CalProb 13 + AllocateResp clog2(K_MAX) + 22."""
     return CALPROB_LATENCY + allocate_resp_latency(k_max)
 
 
 # rtl/collect_stat.v: edges from taking a pass's last point to its first statistics word presented
 # (the accumulation pipeline drains, then the readout starts)
-COLLECT_STAT_READOUT_START = 4
+COLLECT_STAT_READOUT_START = 6
 
 
 def pass_cycle_bound(n: int, k: int, k_max: int) -> int:
-    """kmem_top, memory at full rate: a pass takes at most N + 9 K + LATENCY + 34 cycles."""
-    return n + 9 * k + core_latency(k_max) + 34
+    """kmem_top, memory at full rate: a pass takes at most N + 9 K + LATENCY + 39 cycles."""
+    return n + 9 * k + core_latency(k_max) + 39

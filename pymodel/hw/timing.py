@@ -6,7 +6,10 @@
    bits, depth 16) whose 250 MHz capability on UltraScale+ is not in doubt. The ratio to the
    reference is what makes an ECP5 figure readable: ECP5 is a 40 nm low-cost part, several times
    slower than UltraScale+ for the same logic, so its absolute MHz says nothing about 250 MHz on a
-   ZCU102.
+   ZCU102. A second yardstick, one registered 16 x 16 product (generated here), is the ceiling of
+   this flow for any design that multiplies: Yosys maps it to a MULT18X18D without the block's own
+   registers. Registers that directly follow a block RAM's read port are packed into its output
+   register (`pack_ebr_outreg`), as the vendors' tools do and Yosys does not.
 2. **UltraScale+ logic levels** (Debian's Yosys, synth_xilinx -family xcup -flatten, the flow of
    make synth): for every register-to-register path, the cells on it (LUT, INV, MUXF7/8/9, CARRY8
    and a DSP48E2's unregistered stages each count one level: a carry chain of up to 8 bits is one
@@ -50,6 +53,27 @@ TARGET_MHZ = 250
 # ECP5: LFE5UM-85F (the largest ECP5 with SERDES), speed grade 6 (nextpnr's default)
 ECP5_DEVICE = "--um-85k"
 REFERENCE = ("axis_fifo", {"DATA_WIDTH": 32, "DEPTH": 16})
+# a second yardstick, generated here: one 16 x 16 product between two registers. On ECP5 Yosys maps
+# it to a MULT18X18D without its internal registers, so this is the ceiling of the flow for any
+# design that multiplies (on UltraScale+ the DSP48E2's own registers take the same product to 250 MHz+)
+MULT_REFERENCE = "timing_mult_ref"
+_MULT_REFERENCE_V = """`default_nettype none
+// make timing's multiplier yardstick (pymodel/hw/timing.py): a registered 16 x 16 product
+module timing_mult_ref (
+    input  wire        clk,
+    input  wire [15:0] a,
+    input  wire [15:0] b,
+    output reg  [31:0] p
+);
+reg [15:0] a_reg, b_reg;
+always @(posedge clk) begin
+    a_reg <= a;
+    b_reg <= b;
+    p <= a_reg * b_reg;
+end
+endmodule
+`default_nettype wire
+"""
 # the modules placed alone (each in its harness); the datapath stages first, then the interface
 STAGE_MODULES = ["calprob_pe", "calprob", "allocate_resp", "recip_unit", "collect_stat_acc", "collect_stat",
                  "axi_rd_dma", "stat_writer", "kmem_regs", "param_load", "point_unpack"]
@@ -69,6 +93,8 @@ def _venv_tool(name: str) -> str:
 def module_params(top: str, preset: str, k_max: int) -> dict:
     if top == REFERENCE[0]:
         return dict(REFERENCE[1])
+    if top == MULT_REFERENCE:
+        return {}
     return spec.rtl_parameters(top, preset, k_max) if top in spec.RTL_MODULE_PARAMS else {}
 
 
@@ -76,6 +102,9 @@ def _stage_sources(work: Path, top: str) -> list[str]:
     """Copy the design's sources and headers into ``work`` (yowasp's sandbox sees only the folder
     it runs in); their names, relative."""
     work.mkdir(parents=True, exist_ok=True)
+    if top == MULT_REFERENCE:
+        (work / f"{top}.v").write_text(_MULT_REFERENCE_V)
+        return [f"{top}.v"]
     for vh in RTL.glob("*.vh"):
         shutil.copy(vh, work / vh.name)
     names = []
@@ -155,6 +184,61 @@ def _path_summary(path: list[dict]) -> dict:
             "logic_ns": round(logic, 3), "routing_ns": round(routing, 3), "total_ns": round(logic + routing, 3)}
 
 
+def pack_ebr_outreg(netlist: dict, top: str = "timing_harness") -> list[dict]:
+    """Move the flip-flops that directly follow a block RAM's read port into the DP16KD's output
+    register (REGMODE OUTREG, OCE = their enable), in place. Lattice's and Xilinx's tools do this
+    (DOA_REG on a RAMB18); Yosys 0.70 never sets OUTREG, which leaves an EBR's clock-to-out (5.8 ns
+    on ECP5 speed 6) in front of the next register. A port is packed only when every used output
+    bit drives exactly one flip-flop, with the RAM's clock, no set or reset, and one enable shared
+    by all of them: then the two are the same circuit. Returns what was packed."""
+    mod = netlist["modules"][top]
+    cells = mod["cells"]
+    sinks: dict[int, list[tuple[str, str]]] = defaultdict(list)
+    for cname, c in cells.items():
+        for pname, bits in c["connections"].items():
+            if c.get("port_directions", {}).get(pname) == "input":
+                for b in _bits(bits):
+                    sinks[b].append((cname, pname))
+    top_out = {b for p in mod["ports"].values() if p["direction"] == "output" for b in _bits(p["bits"])}
+    packed = []
+    for cname, c in list(cells.items()):
+        if c["type"] != "DP16KD":
+            continue
+        for port in ("A", "B"):
+            if str(c["parameters"].get(f"REGMODE_{port}", "NOREG")).strip() != "NOREG":
+                continue
+            clk = c["connections"].get(f"CLK{port}")
+            moves, enables, ok = [], set(), True
+            for i in range(18):
+                bits = _bits(c["connections"].get(f"DO{port}{i}", []))
+                if not bits or (not sinks.get(bits[0]) and bits[0] not in top_out):
+                    continue  # an unused output bit
+                s_ = sinks.get(bits[0], [])
+                if bits[0] in top_out or len(s_) != 1 or s_[0][1] != "DI":
+                    ok = False
+                    break
+                ff = cells[s_[0][0]]
+                fp = {k: str(v).strip() for k, v in ff["parameters"].items()}  # Yosys pads strings
+                if (ff["type"] != "TRELLIS_FF" or ff["connections"].get("CLK") != clk
+                        or fp.get("CLKMUX", "CLK") != "CLK" or fp.get("GSR", "DISABLED") != "DISABLED"
+                        or ff["connections"].get("LSR", ["0"]) != ["0"] or fp.get("REGSET", "RESET") != "RESET"):
+                    ok = False
+                    break
+                en = ("1",) if fp.get("CEMUX", "CE") == "1" else tuple(ff["connections"]["CE"])
+                enables.add(en)
+                moves.append((i, s_[0][0]))
+            if not ok or not moves or len(enables) != 1:
+                continue
+            (en,) = enables
+            for i, ffname in moves:
+                c["connections"][f"DO{port}{i}"] = cells[ffname]["connections"]["Q"]
+                del cells[ffname]
+            c["parameters"][f"REGMODE_{port}"] = "OUTREG"
+            c["connections"][f"OCE{port}"] = list(en)
+            packed.append({"ram": cname, "port": port, "bits": len(moves)})
+    return packed
+
+
 def ecp5(work: Path, top: str, params: dict, seeds: int = 1) -> dict:
     """Synthesise and place-and-route ``top`` in its harness; fmax (median over seeds), the critical
     register-to-register path of the median seed, utilisation."""
@@ -163,6 +247,9 @@ def ecp5(work: Path, top: str, params: dict, seeds: int = 1) -> dict:
     _yosys(work, "\n".join([f"read_verilog -sv -I. {' '.join(files)}", "hierarchy -top timing_harness",
                             "synth_ecp5 -top timing_harness -json ecp5.json"]) + "\n", True, "synth_ecp5")
     t_syn = time.perf_counter() - t0
+    netlist = json.loads((work / "ecp5.json").read_text())
+    packed = pack_ebr_outreg(netlist)
+    (work / "ecp5.json").write_text(json.dumps(netlist))
     runs = []
     for seed in range(1, seeds + 1):
         rep = f"report-seed{seed}.json"
@@ -186,7 +273,8 @@ def ecp5(work: Path, top: str, params: dict, seeds: int = 1) -> dict:
     crit = mid["critical"]
     return {"design": top, "parameters": params, "device": "LFE5UM-85F (nextpnr-ecp5, speed 6)",
             "fmax_mhz": med, "fmax_by_seed": [r["fmax_mhz"] for r in runs], "critical_path": crit,
-            "utilization": util, "synth_s": round(t_syn, 1), "pnr_s": [r["pnr_s"] for r in runs]}
+            "utilization": util, "ebr_outreg_packed": packed, "synth_s": round(t_syn, 1),
+            "pnr_s": [r["pnr_s"] for r in runs]}
 
 
 # ----------------------------------------------------------------------------------- logic levels
@@ -397,18 +485,20 @@ def main(argv=None) -> int:
     out = Path(a.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     summary: dict = {"proxy": {
-        "ecp5": "post-route static timing of nextpnr-ecp5 on an LFE5UM-85F, each design in a registered harness; "
-                "an ECP5 figure, not an UltraScale+ one: read it as a ratio to the reference module",
+        "ecp5": "post-route static timing of nextpnr-ecp5 on an LFE5UM-85F, each design in a registered harness, "
+                "registers after a block RAM packed into its output register; an ECP5 figure, not an UltraScale+ "
+                "one: read it as a ratio to the reference module, and against mult_reference (one registered "
+                "16 x 16 product: the flow's ceiling for a design that multiplies)",
         "logic_levels": "cells per register-to-register path of a flattened Yosys synth_xilinx -family xcup "
                         "netlist (LUT, MUXF, CARRY8, unregistered DSP48E2 stages: one level each); no delays"},
         "target_mhz": TARGET_MHZ, "max_levels": MAX_LEVELS, "preset": a.preset, "fmax_mhz": {}, "ecp5": {}}
-    placed = [REFERENCE[0]] + (["calprob_pe"] if a.quick else ["kmem_core"] + ([] if a.no_top else ["kmem_top"])
-                               + STAGE_MODULES)
+    placed = [REFERENCE[0]] + (["calprob_pe"] if a.quick else [MULT_REFERENCE, "kmem_core"]
+                               + ([] if a.no_top else ["kmem_top"]) + STAGE_MODULES)
     for top in placed:
         params = module_params(top, a.preset, a.k_pnr)
-        seeds = a.seeds if top in (REFERENCE[0], "kmem_core", "kmem_top") and not a.quick else 1
+        seeds = a.seeds if top in (REFERENCE[0], MULT_REFERENCE, "kmem_core", "kmem_top") and not a.quick else 1
         r = ecp5(out / f"ecp5-{top}", top, params, seeds)
-        key = "reference" if top == REFERENCE[0] else top
+        key = {REFERENCE[0]: "reference", MULT_REFERENCE: "mult_reference"}.get(top, top)
         summary["ecp5"][key] = r
         summary["fmax_mhz"][key] = r["fmax_mhz"]
         print(f"ECP5 {top:17s} {r['fmax_mhz']:7.1f} MHz (seeds {r['fmax_by_seed']})  {_fmt_path(r['critical_path'])}",
