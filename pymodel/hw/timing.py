@@ -480,6 +480,7 @@ def main(argv=None) -> int:
                          "of the flow, not the figures")
     ap.add_argument("--no-top", action="store_true", help="do not place kmem_top")
     ap.add_argument("--no-levels", action="store_true")
+    ap.add_argument("--no-pnr", action="store_true", help="the logic levels only (no ECP5 place-and-route)")
     ap.add_argument("--out-dir", default="out/timing")
     a = ap.parse_args(argv)
     out = Path(a.out_dir)
@@ -492,8 +493,8 @@ def main(argv=None) -> int:
         "logic_levels": "cells per register-to-register path of a flattened Yosys synth_xilinx -family xcup "
                         "netlist (LUT, MUXF, CARRY8, unregistered DSP48E2 stages: one level each); no delays"},
         "target_mhz": TARGET_MHZ, "max_levels": MAX_LEVELS, "preset": a.preset, "fmax_mhz": {}, "ecp5": {}}
-    placed = [REFERENCE[0]] + (["calprob_pe"] if a.quick else [MULT_REFERENCE, "kmem_core"]
-                               + ([] if a.no_top else ["kmem_top"]) + STAGE_MODULES)
+    placed = [] if a.no_pnr else [REFERENCE[0]] + (["calprob_pe"] if a.quick else [MULT_REFERENCE, "kmem_core"]
+                                                  + ([] if a.no_top else ["kmem_top"]) + STAGE_MODULES)
     for top in placed:
         params = module_params(top, a.preset, a.k_pnr)
         seeds = a.seeds if top in (REFERENCE[0], MULT_REFERENCE, "kmem_core", "kmem_top") and not a.quick else 1
@@ -503,8 +504,9 @@ def main(argv=None) -> int:
         summary["fmax_mhz"][key] = r["fmax_mhz"]
         print(f"ECP5 {top:17s} {r['fmax_mhz']:7.1f} MHz (seeds {r['fmax_by_seed']})  {_fmt_path(r['critical_path'])}",
               flush=True)
-    ref = summary["fmax_mhz"]["reference"]
-    summary["ratio_to_reference"] = {k: round(v / ref, 3) for k, v in summary["fmax_mhz"].items() if k != "reference"}
+    ref = summary["fmax_mhz"].get("reference")
+    summary["ratio_to_reference"] = {k: round(v / ref, 3) for k, v in summary["fmax_mhz"].items()
+                                     if k != "reference"} if ref else {}
     if not a.no_levels:
         top, k = ("calprob_pe", a.k_levels) if a.quick else ("kmem_top", a.k_levels)
         lv = levels(out / f"xcup-{top}-k{k}", top, module_params(top, a.preset, k))
@@ -517,10 +519,11 @@ def main(argv=None) -> int:
             flag = "" if w["levels"] <= MAX_LEVELS else "  OVER"
             print(f"  {m:17s} {w['levels']:3d}  {w['composition']}{flag}")
     write_json(out / "summary.json", summary)
-    print("ECP5 fmax (post-route, LFE5UM-85F; a proxy: read as the ratio to the reference "
-          f"{REFERENCE[0]}, {ref:.1f} MHz):")
-    for key, v in summary["ratio_to_reference"].items():
-        print(f"  {key:17s} {summary['fmax_mhz'][key]:7.1f} MHz  {v:.2f} x reference")
+    if ref:
+        print("ECP5 fmax (post-route, LFE5UM-85F; a proxy: read as the ratio to the reference "
+              f"{REFERENCE[0]}, {ref:.1f} MHz):")
+        for key, v in summary["ratio_to_reference"].items():
+            print(f"  {key:17s} {summary['fmax_mhz'][key]:7.1f} MHz  {v:.2f} x reference")
     print(f"summary: {out / 'summary.json'}")
     return 0
 
