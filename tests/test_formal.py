@@ -9,6 +9,7 @@ import sys
 import pytest
 
 from pymodel.hw import formal
+from pymodel.hw.simenv import RTL
 
 
 @pytest.mark.skipif(not (formal.Path(sys.executable).parent / "yowasp-sby").exists(),
@@ -26,3 +27,13 @@ def test_quick_formal_subset(tmp_path):
     assert muts and all(m["killed"] for m in muts.values()), muts
     # every interface in the subset has at least one mutation its proof must catch
     assert {m["sby"] for m in muts.values()} == set(jobs)
+
+
+@pytest.mark.parametrize("mutation", formal.MUTATIONS, ids=lambda m: m[0])
+def test_every_mutation_still_applies(mutation):
+    """A mutation whose original text is no longer in its source tests nothing: every one, quick or
+    not, must find its text exactly once (the full make formal otherwise reports it as stale)."""
+    _what, _sby, source, original, mutated, _quick = mutation
+    text = (RTL / source).read_text()
+    assert text.count(original) == 1, f"{source}: the mutation's original text is not in the file exactly once"
+    assert mutated != original
