@@ -211,9 +211,9 @@ def pack_ebr_outreg(netlist: dict, top: str = "timing_harness") -> list[dict]:
             moves, enables, ok = [], set(), True
             for i in range(18):
                 bits = _bits(c["connections"].get(f"DO{port}{i}", []))
-                if not bits or (not sinks.get(bits[0]) and bits[0] not in top_out):
+                s_ = sinks.get(bits[0], []) if bits else []
+                if not s_ and (not bits or bits[0] not in top_out):
                     continue  # an unused output bit
-                s_ = sinks.get(bits[0], [])
                 if bits[0] in top_out or len(s_) != 1 or s_[0][1] != "DI":
                     ok = False
                     break
@@ -481,6 +481,9 @@ def main(argv=None) -> int:
     ap.add_argument("--no-top", action="store_true", help="do not place kmem_top")
     ap.add_argument("--no-levels", action="store_true")
     ap.add_argument("--no-pnr", action="store_true", help="the logic levels only (no ECP5 place-and-route)")
+    ap.add_argument("--designs", help="place only these designs (comma-separated module names; the "
+                                      "reference is always placed)")
+    ap.add_argument("--levels-top", default="kmem_top", help="the design of the logic-level run (a module alone)")
     ap.add_argument("--out-dir", default="out/timing")
     a = ap.parse_args(argv)
     out = Path(a.out_dir)
@@ -495,6 +498,8 @@ def main(argv=None) -> int:
         "target_mhz": TARGET_MHZ, "max_levels": MAX_LEVELS, "preset": a.preset, "fmax_mhz": {}, "ecp5": {}}
     placed = [] if a.no_pnr else [REFERENCE[0]] + (["calprob_pe"] if a.quick else [MULT_REFERENCE, "kmem_core"]
                                                   + ([] if a.no_top else ["kmem_top"]) + STAGE_MODULES)
+    if a.designs and placed:
+        placed = [REFERENCE[0]] + [d for d in a.designs.split(",") if d != REFERENCE[0]]
     for top in placed:
         params = module_params(top, a.preset, a.k_pnr)
         seeds = a.seeds if top in (REFERENCE[0], MULT_REFERENCE, "kmem_core", "kmem_top") and not a.quick else 1
@@ -508,7 +513,7 @@ def main(argv=None) -> int:
     summary["ratio_to_reference"] = {k: round(v / ref, 3) for k, v in summary["fmax_mhz"].items()
                                      if k != "reference"} if ref else {}
     if not a.no_levels:
-        top, k = ("calprob_pe", a.k_levels) if a.quick else ("kmem_top", a.k_levels)
+        top, k = ("calprob_pe", a.k_levels) if a.quick else (a.levels_top, a.k_levels)
         lv = levels(out / f"xcup-{top}-k{k}", top, module_params(top, a.preset, k))
         summary["logic_levels"] = {m: w["levels"] for m, w in lv["modules"].items()}
         summary["logic_level_paths"] = lv["modules"]
