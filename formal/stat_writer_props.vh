@@ -156,7 +156,7 @@ always @(posedge clk) begin
 end
 
 // the burst the AW rule gives for the current W burst
-wire [BLW-1:0] f_w_expect = burst_len(f_w_burst_addr[11:0], LEN_WIDTH'(f_w_left_burst));
+wire [BLW-1:0] f_w_expect = burst_len(f_w_burst_addr[11:BSH], LEN_WIDTH'(f_w_left_burst));
 
 always @(posedge clk) begin
     if (f_past_valid) begin

@@ -188,11 +188,15 @@ kmem_regs #(
 assign irq = reg_irq;
 
 // ---------------------------------------------------------------- configuration check
-// In two steps, so that no path is longer than one adder: every cycle, the registers below take
-// each buffer's end address (its base's low ADDR_WIDTH bits plus its size) and the simple tests;
-// in S_CHECK, the cycle after START, the ends are compared with 2^ADDR_WIDTH. The configuration
-// registers cannot change from the START write on (kmem_regs refuses writes while busy, and
-// `start` comes a cycle after the write), so the registers are current in S_CHECK.
+// In three register steps, so that no path is longer than one adder or one compare: every cycle,
+// the first registers take each buffer's end address (its base's low ADDR_WIDTH bits plus its
+// size) and the simple tests, the next (cfg_ok_reg) the ends compared with 2^ADDR_WIDTH and all
+// the tests together; S_CHECK, the second cycle after the START pulse, reads it. The
+// configuration registers cannot change from the START write on (kmem_regs refuses writes while
+// busy, and `start` comes a cycle after the write), and the write before START was taken at the
+// latest the cycle before it (one write at a time): with the START write in cycle t, the
+// configuration is final in cycle t, the first registers in t + 1 and cfg_ok_reg in t + 2,
+// the cycle of S_CHECK (start in t + 1, the state moves at its end).
 localparam AW1 = ADDR_WIDTH + 1;
 
 wire [63:0] pts_bytes = 64'(n_cfg) * PB;
@@ -236,8 +240,14 @@ always @(posedge clk) begin
     stat_beats_reg <= SLW'(((32'(k_cfg) + 1) * 64) >> BSH);
 end
 
-wire cfg_ok = k_ok_reg && n_ok_reg && buf_step2(pts_chk_reg) && buf_step2(par_chk_reg)
-              && buf_step2(stat_chk_reg);
+reg cfg_ok_reg;
+
+always @(posedge clk) begin
+    cfg_ok_reg <= k_ok_reg && n_ok_reg && buf_step2(pts_chk_reg) && buf_step2(par_chk_reg)
+                  && buf_step2(stat_chk_reg);
+end
+
+wire cfg_ok = cfg_ok_reg;
 
 wire [KW-1:0] k_active = KW'(k_cfg);
 wire [LEN_WIDTH-1:0] par_beats = par_beats_reg;
@@ -436,6 +446,21 @@ stat_writer #(
 assign m_axi_awlock = 1'b0;
 assign m_axi_awcache = 4'b0011;
 assign m_axi_awprot = 3'b000;
+
+`ifndef SYNTHESIS
+// The check's timing argument, checked in simulation (docs/verification.md): in S_CHECK the
+// registered result equals the check of the configuration as it is now.
+always @(posedge clk) begin
+    if (!rst && state_reg == S_CHECK
+            && cfg_ok_reg != (k_cfg != 16'd0 && k_cfg <= 16'(K_MAX) && n_cfg != 32'd0
+                              && n_cfg <= (32'd1 << LOG2_N_MAX)
+                              && buf_step2(buf_step1(pts_addr, pts_bytes))
+                              && buf_step2(buf_step1(par_addr, par_bytes))
+                              && buf_step2(buf_step1(stat_addr, stat_bytes)))) begin
+        $fatal(1, "kmem_top: the configuration check is stale in S_CHECK (%m)");
+    end
+end
+`endif
 
 // verilator lint_off UNUSED
 wire unused = &{1'b0, beat_user_unused, beat_last_unused, up_busy, n_cfg, k_cfg,

@@ -11,11 +11,26 @@
  * for every shift >= 0 (for shift >= 1, y = floor(x / 2^(shift-1)), and adding
  * 2^(shift-1) before the shift only carries into that bit), and the result
  * saturates exactly when y >= 2^(OUT_WIDTH+1) - 1.
- * On an edge with en high the register takes y's low OUT_WIDTH + 1 bits and
- * whether any higher bit of y is set; out is formed from that register, so the
- * instantiating pipeline registers it in its next stage (CalProb's g and A,
- * AllocateResp's r). Each side stays within a few logic levels (make timing).
+ *
+ * The shift is split at its register, so that neither side holds a full-width
+ * barrel shifter or an adder behind a shifter (make timing's logic levels).
+ * With shift = 2^FINE c + f (0 <= f < 2^FINE) and t = floor(2x / 2^(2^FINE c)),
+ * y = floor(t / 2^f), so (floors of integer divisions compose)
+ *   rnd(x, shift) = floor((y + 1) / 2) = floor((t + 2^f) / 2^(f+1)).
+ *   Before the register: the coarse step by c (an 8-way multiplexer for FINE = 3)
+ *     and u = t' + 2^f, t' the coarse result's low TW = OUT_WIDTH + 2^FINE bits
+ *     (a carry chain); the register takes u >> 1 (TW bits), whether any higher bit
+ *     of t is set, and f.
+ *   After it: out = u[OUT_WIDTH + f : f + 1] (a 2^FINE-way multiplexer), or all
+ *     ones when the high flag or a bit of u from OUT_WIDTH + f + 1 up is set
+ *     (those are exactly the results of 2^OUT_WIDTH or more: u < 2^(TW+1) and
+ *     f + 1 <= 2^FINE, and t >= 2^TW alone gives a result >= 2^(TW - 2^FINE)).
+ * On an edge with en high the register takes the new x and shift; out is
+ * combinational from the register, so the instantiating pipeline registers it
+ * in its next stage (CalProb's g and A, AllocateResp's r).
  * Latency: 1 cycle to the register; out is combinational from it.
+ * formal/rnd_shift.sby proves out equal to the direct formula at the widths of
+ * the three instances.
  */
 module rnd_shift #
 (
@@ -31,6 +46,13 @@ module rnd_shift #
     output wire [OUT_WIDTH-1:0]    out
 );
 
+// the shift's low bits f: the rounding bit's place before the register, the fine step after it
+localparam FINE = SHIFT_WIDTH < 3 ? SHIFT_WIDTH : 3;
+// bits of the coarse result kept in the register
+localparam TW = OUT_WIDTH + (1 << FINE);
+// width of the coarse result: 2x, and at least TW + 1 so that its high part is never empty
+localparam XW = IN_WIDTH + 1 > TW ? IN_WIDTH + 1 : TW + 1;
+
 initial begin
     if (IN_WIDTH < OUT_WIDTH) begin
         $error("IN_WIDTH (%0d) must be at least OUT_WIDTH (%0d) (instance %m)", IN_WIDTH, OUT_WIDTH);
@@ -38,21 +60,34 @@ initial begin
     end
 end
 
-wire [IN_WIDTH:0] y = {x, 1'b0} >> shift;
+wire [FINE-1:0] f = FINE'(shift);
+wire [SHIFT_WIDTH-1:0] shift_hi = shift & ~SHIFT_WIDTH'((1 << FINE) - 1);
+wire [XW-1:0] t = (XW'(x) << 1) >> shift_hi;
+// u's bit 0 is never needed: the result is u >> (f + 1)
+// verilator lint_off UNUSED
+wire [TW:0] u = (TW+1)'(t[TW-1:0]) + ((TW+1)'(1) << f);
+// verilator lint_on UNUSED
 
-reg [OUT_WIDTH:0] y_reg;
+reg [TW-1:0] u_reg;  // u >> 1
 reg hi_reg;
+reg [FINE-1:0] f_reg;
 
 always @(posedge clk) begin
     if (en) begin
-        y_reg <= y[OUT_WIDTH:0];
-        hi_reg <= |(y >> (OUT_WIDTH + 1));
+        u_reg <= u[TW:1];
+        hi_reg <= |t[XW-1:TW];
+        f_reg <= f;
     end
 end
 
-// (y + 1) >> 1, which cannot overflow unless y is all ones (saturated)
-wire [OUT_WIDTH-1:0] y_inc = y_reg[OUT_WIDTH:1] + OUT_WIDTH'(y_reg[0]);
-assign out = hi_reg || y_reg == {(OUT_WIDTH+1){1'b1}} ? {OUT_WIDTH{1'b1}} : y_inc;
+// u >> (f + 1): its low OUT_WIDTH bits are the result, the rest must be 0
+wire [TW-1:0] v = u_reg >> f_reg;
+wire sat = hi_reg || |v[TW-1:OUT_WIDTH];
+assign out = sat ? {OUT_WIDTH{1'b1}} : v[OUT_WIDTH-1:0];
+
+`ifdef FORMAL_RND_SHIFT
+`include "rnd_shift_props.vh"
+`endif
 
 endmodule
 

@@ -77,7 +77,11 @@ localparam BSH = $clog2(BYTES);
 localparam WPB = DATA_WIDTH / 64;
 localparam LW = WPB > 1 ? $clog2(WPB) : 1;
 localparam BLW = $clog2(MAX_BURST_LEN) + 1;
-localparam MW = LEN_WIDTH > 13 ? LEN_WIDTH : 13;
+// the 4 KiB page in beats; PAGE_NEAR: its boundary always limits a burst; else it does exactly
+// from beat PAGE_FROM + 1 of a page on
+localparam integer PAGE_BEATS = 4096 / BYTES;
+localparam PAGE_NEAR = PAGE_BEATS <= MAX_BURST_LEN;
+localparam integer PAGE_FROM = PAGE_NEAR ? 0 : PAGE_BEATS - MAX_BURST_LEN;
 
 initial begin
     if (WPB * 64 != DATA_WIDTH || (1 << BSH) != BYTES || (WPB > 1 && (1 << LW) != WPB)) begin
@@ -90,15 +94,17 @@ initial begin
     end
 end
 
-// beats of the next burst from address a with `left` beats to go (4 KiB and MAX_BURST_LEN)
+// beats of the next burst from beat bi of its 4 KiB page with `left` beats to go: min(left, MAX_BURST_LEN,
+// beats to the 4 KiB boundary), with no subtract in front of a compare: the boundary is nearer
+// than MAX_BURST_LEN beats exactly when the beat's index in its page is above a constant, and its
+// distance then fits in BLW bits; `left` is compared in BLW bits when its higher bits are 0
 function [BLW-1:0] burst_len;
-    input [11:0] a;
+    input [11-BSH:0] bi;
     input [LEN_WIDTH-1:0] left;
-    reg [12:0] to_4k, lim;
+    reg [BLW-1:0] lim;
     begin
-        to_4k = (13'h1000 - {1'b0, a}) >> BSH;
-        lim = to_4k < 13'(MAX_BURST_LEN) ? to_4k : 13'(MAX_BURST_LEN);
-        burst_len = MW'(left) < MW'(lim) ? BLW'(left) : BLW'(lim);
+        lim = PAGE_NEAR || 32'(bi) > PAGE_FROM ? BLW'(PAGE_BEATS - 32'(bi)) : BLW'(MAX_BURST_LEN);
+        burst_len = (left >> BLW) == 0 && BLW'(left) < lim ? BLW'(left) : lim;
     end
 endfunction
 
@@ -187,9 +193,9 @@ endgenerate
 wire accept_start = start && !busy;
 
 always @(posedge clk) begin
-    aw_len_reg <= burst_len(aw_addr_reg[11:0], aw_left_reg);
+    aw_len_reg <= burst_len(aw_addr_reg[11:BSH], aw_left_reg);
     aw_len_fresh_reg <= !(aw_issue || accept_start);
-    w_len_reg <= burst_len(w_addr_reg[11:0], w_left_reg);
+    w_len_reg <= burst_len(w_addr_reg[11:BSH], w_left_reg);
     w_len_fresh_reg <= !((emit && w_burst_reg == 0) || accept_start);
 
     b_pending_reg <= b_pending_reg + LEN_WIDTH'(aw_issue) - LEN_WIDTH'(m_axi_bvalid);

@@ -21,7 +21,10 @@ def test_quick_formal_subset(tmp_path):
     jobs = summary["jobs"]
     assert set(jobs) == {name for name, quick in formal.JOBS if quick}
     for name, tasks in jobs.items():
-        assert tasks["prove"]["status"] == "PASS" and tasks["prove"]["how"] == "k-induction", name
+        proofs = formal.proof_task_names(formal.FORMAL / name)
+        assert proofs and set(proofs) <= set(tasks), (name, proofs, sorted(tasks))
+        for p in proofs:
+            assert tasks[p]["status"] == "PASS" and tasks[p]["how"] == "k-induction", (name, p)
         assert tasks["cover"]["status"] == "PASS" and tasks["cover"]["unreached"] == 0, name
     muts = summary["mutations"]
     assert muts and all(m["killed"] for m in muts.values()), muts

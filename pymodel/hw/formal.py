@@ -32,7 +32,7 @@ FORMAL = ROOT / "formal"
 
 # (sby file, quick): every job of make formal; --quick runs those marked True
 JOBS = [("axis_register.sby", True), ("axis_fifo.sby", True), ("kmem_regs.sby", True), ("axi_rd_dma.sby", False),
-        ("stat_writer.sby", True)]
+        ("stat_writer.sby", True), ("rnd_shift.sby", True)]
 
 # (what, sby file, source, original text, mutated text, quick)
 MUTATIONS = [
@@ -49,13 +49,13 @@ MUTATIONS = [
      "    end else if (s_axil_bready) begin\n        bvalid_reg <= 1'b0;",
      "    end else begin\n        bvalid_reg <= 1'b0;", False),
     ("burst length ignores the 4 KiB boundary", "axi_rd_dma.sby", "axi_rd_dma.v",
-     "wire [12:0] lim = to_4k < 13'(MAX_BURST_LEN) ? to_4k : 13'(MAX_BURST_LEN);",
-     "wire [12:0] lim = 13'(MAX_BURST_LEN);", False),
+     "        lim = PAGE_NEAR || 32'(bi) > PAGE_FROM ? BLW'(PAGE_BEATS - 32'(bi)) : BLW'(MAX_BURST_LEN);",
+     "        lim = BLW'(MAX_BURST_LEN);", False),
     ("a burst requested without FIFO credit", "axi_rd_dma.sby", "axi_rd_dma.v",
      "             && credit_reg >= CW'(len);", "             && 1'b1;", False),
     ("write burst ignores the 4 KiB boundary", "stat_writer.sby", "stat_writer.v",
-     "        lim = to_4k < 13'(MAX_BURST_LEN) ? to_4k : 13'(MAX_BURST_LEN);",
-     "        lim = 13'(MAX_BURST_LEN);", True),
+     "        lim = PAGE_NEAR || 32'(bi) > PAGE_FROM ? BLW'(PAGE_BEATS - 32'(bi)) : BLW'(MAX_BURST_LEN);",
+     "        lim = BLW'(MAX_BURST_LEN);", True),
     ("AWVALID dropped before AWREADY", "stat_writer.sby", "stat_writer.v",
      "    end else if (m_axi_awready) begin\n        awvalid_reg <= 1'b0;",
      "    end else begin\n        awvalid_reg <= 1'b0;", False),
@@ -64,6 +64,10 @@ MUTATIONS = [
      "assign s_axis_tready = active && (!beat_done || (w_burst_reg != 0 || w_len_fresh_reg));", False),
     ("WLAST one beat late", "stat_writer.sby", "stat_writer.v",
      "            wlast_reg <= w_burst_reg == 1;", "            wlast_reg <= w_burst_reg == 0;", False),
+    ("the coarse shift's high bits not saturating", "rnd_shift.sby", "rnd_shift.v",
+     "wire sat = hi_reg || |v[TW-1:OUT_WIDTH];", "wire sat = |v[TW-1:OUT_WIDTH];", True),
+    ("the rounding bit one place too high", "rnd_shift.sby", "rnd_shift.v",
+     "((TW+1)'(1) << f);", "((TW+1)'(2) << f);", False),
     ("a write error response ignored", "stat_writer.sby", "stat_writer.v",
      "    if (m_axi_bvalid && m_axi_bresp[1]) begin\n        err_reg <= 1'b1;",
      "    if (m_axi_bvalid && m_axi_bresp[1]) begin\n        err_reg <= err_reg;", False),
@@ -109,6 +113,13 @@ def stage(sby_name: str, where: Path, mutate: tuple[str, str, str] | None = None
                   flags=re.S | re.M)
     (where / sby.name).write_text(text)
     return where / sby.name
+
+
+def proof_task_names(sby: Path) -> list[str]:
+    """The proof tasks of a .sby file: those named prove* (k-induction) or bmc* (bounded)."""
+    sect = re.search(r"^\[tasks\]\n(.*?)(?=^\[|\Z)", sby.read_text(), re.S | re.M)
+    names = [line.split()[0] for line in (sect.group(1) if sect else "").splitlines() if line.strip()]
+    return [n for n in names if n.startswith(("prove", "bmc"))]
 
 
 def run_sby(sby: Path, tasks: list[str] | None = None, timeout: int = 1800) -> dict[str, dict]:
@@ -166,14 +177,16 @@ def main(argv: list[str] | None = None) -> int:
     for what, sby_name, src, old, new, quick in MUTATIONS:
         if (args.quick and not quick) or (args.only not in what and args.only not in sby_name):
             continue
-        proof_task = "bmc" if "\nbmc\n" in (FORMAL / sby_name).read_text() else "prove"
+        proof_tasks = proof_task_names(FORMAL / sby_name)
         res = run_sby(stage(sby_name, out / "mutations" / re.sub(r"\W+", "_", what), (src, old, new),
-                            bmc_depth=args.bmc_depth), [proof_task], timeout=args.timeout)
-        status = res.get(proof_task, next(iter(res.values())))["status"]
+                            bmc_depth=args.bmc_depth), proof_tasks, timeout=args.timeout)
+        statuses = [res[t]["status"] if t in res else next(iter(res.values()))["status"] for t in proof_tasks]
+        status = "FAIL" if "FAIL" in statuses else statuses[0]  # caught by any one of the job's proofs
         killed = status == "FAIL"
         failed += not killed
         summary["mutations"][what] = {"sby": sby_name, "source": src, "status": status, "killed": killed}
-        print(f"{'KILLED' if killed else 'SURVIVED':8} {what} ({src}, {sby_name} {proof_task}: {status})", flush=True)
+        print(f"{'KILLED' if killed else 'SURVIVED':8} {what} ({src}, {sby_name} {'/'.join(proof_tasks)}: "
+              f"{status})", flush=True)
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     verdict = "all proofs pass, every cover reached, every mutation killed" if not failed else f"{failed} failure(s)"
