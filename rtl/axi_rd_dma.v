@@ -132,9 +132,9 @@ assign err = err_reg;
 // registered (len_reg) and used one cycle after addr_reg and req_left_reg settle (len_fresh_reg):
 // a burst can be requested every other cycle at most, which keeps the length arithmetic out of
 // the request path and costs nothing while bursts are longer than two beats.
-// beats of the next burst from beat bi of its 4 KiB page with `left` beats to go: min(left, MAX_BURST_LEN,
-// beats to the 4 KiB boundary), with no subtract in front of a compare: the boundary is nearer
-// than MAX_BURST_LEN beats exactly when the beat's index in its page is above a constant, and its
+// beats of the next burst from beat bi of its 4 KiB page with `left` beats to go:
+// min(left, MAX_BURST_LEN, beats to the boundary), with no subtract in front of a compare: the
+// boundary is nearer than MAX_BURST_LEN beats exactly when bi is above a constant, and its
 // distance then fits in BLW bits; `left` is compared in BLW bits when its higher bits are 0
 function [BLW-1:0] burst_len;
     input [11-BSH:0] bi;

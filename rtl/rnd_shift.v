@@ -6,7 +6,7 @@
  * Rounded, saturated right shift (docs/numerics.md section 3):
  *   out = sat(rnd(x, shift), OUT_WIDTH) = min(floor((x + 2^(shift-1)) / 2^shift), 2^OUT_WIDTH - 1)
  * (rnd(x, 0) = x), in one register stage and a short combinational tail,
- * without a rounding adder in front of the shifter: with y = floor(2x / 2^shift),
+ * without a full-width rounding adder in front of the shifter: with y = floor(2x / 2^shift),
  *   rnd(x, shift) = floor((y + 1) / 2) = y[OUT_WIDTH:1] + y[0]
  * for every shift >= 0 (for shift >= 1, y = floor(x / 2^(shift-1)), and adding
  * 2^(shift-1) before the shift only carries into that bit), and the result

@@ -94,9 +94,9 @@ initial begin
     end
 end
 
-// beats of the next burst from beat bi of its 4 KiB page with `left` beats to go: min(left, MAX_BURST_LEN,
-// beats to the 4 KiB boundary), with no subtract in front of a compare: the boundary is nearer
-// than MAX_BURST_LEN beats exactly when the beat's index in its page is above a constant, and its
+// beats of the next burst from beat bi of its 4 KiB page with `left` beats to go:
+// min(left, MAX_BURST_LEN, beats to the boundary), with no subtract in front of a compare: the
+// boundary is nearer than MAX_BURST_LEN beats exactly when bi is above a constant, and its
 // distance then fits in BLW bits; `left` is compared in BLW bits when its higher bits are 0
 function [BLW-1:0] burst_len;
     input [11-BSH:0] bi;
