@@ -81,11 +81,8 @@ localparam BYTES = DATA_WIDTH / 8;
 localparam BSH = $clog2(BYTES);
 localparam CW = $clog2(FIFO_DEPTH) + 1;
 localparam BLW = $clog2(MAX_BURST_LEN) + 1;
-// the 4 KiB page in beats; PAGE_NEAR: its boundary always limits a burst; else it does exactly
-// from beat PAGE_FROM + 1 of a page on
-localparam integer PAGE_BEATS = 4096 / BYTES;
-localparam PAGE_NEAR = PAGE_BEATS <= MAX_BURST_LEN;
-localparam integer PAGE_FROM = PAGE_NEAR ? 0 : PAGE_BEATS - MAX_BURST_LEN;
+// PAGE_BEATS, PAGE_NEAR, PAGE_FROM and burst_len(): the 4 KiB page and the next burst's length
+`include "axi_burst_len.vh"
 
 initial begin
     if (BYTES * 8 != DATA_WIDTH || (1 << BSH) != BYTES) begin
@@ -131,21 +128,8 @@ assign err = err_reg;
 // The next burst's length, min(beats left, MAX_BURST_LEN, beats to the 4 KiB boundary), is
 // registered (len_reg) and used one cycle after addr_reg and req_left_reg settle (len_fresh_reg):
 // a burst can be requested every other cycle at most, which keeps the length arithmetic out of
-// the request path and costs nothing while bursts are longer than two beats.
-// beats of the next burst from beat bi of its 4 KiB page with `left` beats to go:
-// min(left, MAX_BURST_LEN, beats to the boundary), with no subtract in front of a compare: the
-// boundary is nearer than MAX_BURST_LEN beats exactly when bi is above a constant, and its
-// distance then fits in BLW bits; `left` is compared in BLW bits when its higher bits are 0
-function [BLW-1:0] burst_len;
-    input [11-BSH:0] bi;
-    input [LEN_WIDTH-1:0] left;
-    reg [BLW-1:0] lim;
-    begin
-        lim = PAGE_NEAR || 32'(bi) > PAGE_FROM ? BLW'(PAGE_BEATS - 32'(bi)) : BLW'(MAX_BURST_LEN);
-        burst_len = (left >> BLW) == 0 && BLW'(left) < lim ? BLW'(left) : lim;
-    end
-endfunction
-
+// the request path and costs nothing while bursts are longer than two beats (burst_len():
+// axi_burst_len.vh, included above).
 wire [BLW-1:0] len_next = burst_len(addr_reg[11:BSH], req_left_reg);
 
 reg [BLW-1:0] len_reg;

@@ -21,7 +21,10 @@
  * After the point with tlast, the statistics block is streamed out as 64-bit
  * words in DDR order: for k < k_active the record eta, rho_x, rho_y, rho_z,
  * tau_x, tau_y, tau_z, 0 (sign-extended), then the trailer record dropped,
- * points, 0 x 6; tlast on its last word. The accumulators are cleared when
+ * points, 0 x 6; tlast on its last word. The record of a word is selected a
+ * cycle ahead, into a register (sel_reg: a K_MAX-way multiplexer between two
+ * registers); record 0's words, which can follow the last accumulation at once,
+ * come straight from component 0. The accumulators are cleared when
  * the last word is taken (and by rst), so the next pass starts at zero; no
  * point is accepted during the readout.
  * Latency: the first statistics word is presented 6 clock edges after the edge
@@ -174,13 +177,20 @@ endgenerate
 // tool turns an indexed read into a wide shifter), then one of its fields is widened to the
 // 64-bit word.
 // rec = k_active is the trailer; there rec_i may alias a record, which is ignored.
+// The multiplexer sits between two registers: sel_rec_reg, the record of the next nonzero word
+// (it moves on when a record's field 6, its last nonzero word, is emitted, so that it is a record
+// ahead while field 7, the zero, is out), and sel_reg, loaded every cycle. When record r >= 1's
+// first word is due, sel_reg has held record r since at least the edge before, and no accumulator
+// has changed since the readout began. Record 0's words come from component 0 directly: the first
+// one can be emitted on the edge after the last accumulation, before sel_reg could hold it.
 wire [KW-1:0] rec = idx_reg[IW-2:3];
-wire [KIW-1:0] rec_i = rec[KIW-1:0];
 wire [2:0] field = idx_reg[2:0];
+reg [KW-1:0] sel_rec_reg;
+wire [KIW-1:0] rec_i = sel_rec_reg[KIW-1:0];
 
 // level lv pairs the candidates 2q and 2q + 1 (which differ in bit lv of rec_i), in place
 reg [REC_BITS-1:0] cand [0:(1<<KIW)-1];
-reg [REC_BITS-1:0] sel;
+reg [REC_BITS-1:0] sel_reg;
 integer lv, q;
 
 always @* begin
@@ -192,8 +202,13 @@ always @* begin
             cand[q] = rec_i[lv] ? cand[2*q+1] : cand[2*q];
         end
     end
-    sel = cand[0];
 end
+
+always @(posedge clk) begin
+    sel_reg <= cand[0];
+end
+
+wire [REC_BITS-1:0] sel = rec == {KW{1'b0}} ? rec_bits[0] : sel_reg;
 
 reg [63:0] word;
 
@@ -228,6 +243,7 @@ always @(posedge clk) begin
         if (s_r_axis_tlast) begin
             readout_reg <= 1'b1;
             idx_reg <= {IW{1'b0}};
+            sel_rec_reg <= {KW{1'b0}};
         end
     end
 
@@ -236,6 +252,9 @@ always @(posedge clk) begin
         m_last_reg <= idx_reg == last_idx;
         m_valid_reg <= 1'b1;
         idx_reg <= idx_reg + 1'b1;
+        if (field == 3'd6) begin
+            sel_rec_reg <= rec + 1'b1;
+        end
     end else if (m_axis_tready) begin
         m_valid_reg <= 1'b0;
     end
@@ -249,6 +268,7 @@ always @(posedge clk) begin
     if (rst) begin
         readout_reg <= 1'b0;
         idx_reg <= {IW{1'b0}};
+        sel_rec_reg <= {KW{1'b0}};
         m_valid_reg <= 1'b0;
         m_last_reg <= 1'b0;
         points_reg <= {CNT_WIDTH{1'b0}};

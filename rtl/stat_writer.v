@@ -77,11 +77,8 @@ localparam BSH = $clog2(BYTES);
 localparam WPB = DATA_WIDTH / 64;
 localparam LW = WPB > 1 ? $clog2(WPB) : 1;
 localparam BLW = $clog2(MAX_BURST_LEN) + 1;
-// the 4 KiB page in beats; PAGE_NEAR: its boundary always limits a burst; else it does exactly
-// from beat PAGE_FROM + 1 of a page on
-localparam integer PAGE_BEATS = 4096 / BYTES;
-localparam PAGE_NEAR = PAGE_BEATS <= MAX_BURST_LEN;
-localparam integer PAGE_FROM = PAGE_NEAR ? 0 : PAGE_BEATS - MAX_BURST_LEN;
+// PAGE_BEATS, PAGE_NEAR, PAGE_FROM and burst_len(): the 4 KiB page and the next burst's length
+`include "axi_burst_len.vh"
 
 initial begin
     if (WPB * 64 != DATA_WIDTH || (1 << BSH) != BYTES || (WPB > 1 && (1 << LW) != WPB)) begin
@@ -93,20 +90,6 @@ initial begin
         $finish;
     end
 end
-
-// beats of the next burst from beat bi of its 4 KiB page with `left` beats to go:
-// min(left, MAX_BURST_LEN, beats to the boundary), with no subtract in front of a compare: the
-// boundary is nearer than MAX_BURST_LEN beats exactly when bi is above a constant, and its
-// distance then fits in BLW bits; `left` is compared in BLW bits when its higher bits are 0
-function [BLW-1:0] burst_len;
-    input [11-BSH:0] bi;
-    input [LEN_WIDTH-1:0] left;
-    reg [BLW-1:0] lim;
-    begin
-        lim = PAGE_NEAR || 32'(bi) > PAGE_FROM ? BLW'(PAGE_BEATS - 32'(bi)) : BLW'(MAX_BURST_LEN);
-        burst_len = (left >> BLW) == 0 && BLW'(left) < lim ? BLW'(left) : lim;
-    end
-endfunction
 
 // ---------------------------------------------------------------- AW
 reg [ADDR_WIDTH-1:0] aw_addr_reg;

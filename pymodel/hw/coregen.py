@@ -18,7 +18,7 @@ from .simenv import rtl_sources
 
 CORE = REPO / "game.core"
 NAME = "game-gmm:game:kmem_top:0.1.0"
-INCLUDES = ("kmem_regs.vh", "phi_lut.vh")
+INCLUDES = ("axi_burst_len.vh", "kmem_regs.vh", "phi_lut.vh")
 # the post-run hook of sim_<module> (tb/fusesoc_sim.sh: the testbench needs the repository, so
 # fusesoc runs with --no-export; an exported build tree gets an error that says so)
 HOOK = 'exec sh "$FILES_ROOT/tb/fusesoc_sim.sh" {m}'
