@@ -185,8 +185,9 @@ endgenerate
 // one can be emitted on the edge after the last accumulation, before sel_reg could hold it.
 wire [KW-1:0] rec = idx_reg[IW-2:3];
 wire [2:0] field = idx_reg[2:0];
-reg [KW-1:0] sel_rec_reg;
-wire [KIW-1:0] rec_i = sel_rec_reg[KIW-1:0];
+// (KIW bits: the trailer's index, k_active, may alias a record there, which is ignored)
+reg [KIW-1:0] sel_rec_reg;
+wire [KIW-1:0] rec_i = sel_rec_reg;
 
 // level lv pairs the candidates 2q and 2q + 1 (which differ in bit lv of rec_i), in place
 reg [REC_BITS-1:0] cand [0:(1<<KIW)-1];
@@ -243,7 +244,7 @@ always @(posedge clk) begin
         if (s_r_axis_tlast) begin
             readout_reg <= 1'b1;
             idx_reg <= {IW{1'b0}};
-            sel_rec_reg <= {KW{1'b0}};
+            sel_rec_reg <= {KIW{1'b0}};
         end
     end
 
@@ -253,7 +254,7 @@ always @(posedge clk) begin
         m_valid_reg <= 1'b1;
         idx_reg <= idx_reg + 1'b1;
         if (field == 3'd6) begin
-            sel_rec_reg <= rec + 1'b1;
+            sel_rec_reg <= KIW'(rec + 1'b1);
         end
     end else if (m_axis_tready) begin
         m_valid_reg <= 1'b0;
@@ -268,7 +269,7 @@ always @(posedge clk) begin
     if (rst) begin
         readout_reg <= 1'b0;
         idx_reg <= {IW{1'b0}};
-        sel_rec_reg <= {KW{1'b0}};
+        sel_rec_reg <= {KIW{1'b0}};
         m_valid_reg <= 1'b0;
         m_last_reg <= 1'b0;
         points_reg <= {CNT_WIDTH{1'b0}};
