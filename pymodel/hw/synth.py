@@ -23,22 +23,34 @@ DEFAULT_SH_U = -4  # the RTL default (kmem_top, kmem_core, calprob, calprob_pe)
 PAPER_TABLE2 = {key.upper(): v / 100.0 for key, v in paper.TABLE2.items()}
 
 
-def xilinx_steps(top: str, share: bool = False, flatten: bool = False) -> list[str]:
-    """synth_xilinx -family xcup, by default without its SAT-based `share` pass."""
+def lut_mul_steps(synth: str, width: int) -> list[str]:
+    """synth_xilinx's steps up to its coarse label with every product whose narrower operand has at
+    most ``width`` bits (after wreduce) kept out of the DSP48E2s: the cell is renamed so that
+    mul2dsp does not match it, and synth_xilinx's own last step of map_dsp names it $mul again,
+    so that it is built from LUTs and carry chains like any product too small for a DSP."""
+    sel = f"t:$mul r:A_WIDTH<={width} %i t:$mul r:B_WIDTH<={width} %i %u"
+    return [f"{synth} -run begin:map_dsp", f"chtype -set $__soft_mul {sel}", f"{synth} -run map_dsp:coarse"]
+
+
+def xilinx_steps(top: str, share: bool = False, flatten: bool = False, lut_mul: int | None = None) -> list[str]:
+    """synth_xilinx -family xcup, by default without its SAT-based `share` pass; ``lut_mul``: the
+    products with an operand of at most that many bits in LUTs (a DSP-for-LUT trade, issue 12)."""
     # hierarchical by default: every module is synthesised once per parameter set, so the 128
     # identical PEs and accumulator sets cost one synthesis each, and stat sums the hierarchy
     synth = f"synth_xilinx -family xcup -top {top}" + (" -flatten" if flatten else "")
+    to_coarse = lut_mul_steps(synth, lut_mul) if lut_mul else [f"{synth} -run begin:coarse"]
     if share:
-        return [synth]
+        return [*to_coarse, f"{synth} -run coarse:"]
     # synth_xilinx with its coarse step minus `share` (SAT-based resource sharing), which ran for
     # over 20 minutes at K_MAX = 128 without finishing; the RTL shares what matters by hand
-    return [f"{synth} -run begin:coarse",
+    return [*to_coarse,
             "techmap -map +/cmp2lut.v -map +/cmp2lcu.v -D LUT_WIDTH=6", "alumacc", "opt", "memory -nomap",
             "opt_clean",
             f"{synth} -run map_memory:"]
 
 
-def script(preset: str, k_max: int, top: str = "kmem_top", share: bool = False, flatten: bool = False) -> str:
+def script(preset: str, k_max: int, top: str = "kmem_top", share: bool = False, flatten: bool = False,
+           lut_mul: int | None = None) -> str:
     srcs = " ".join(str(RTL / f"{m}.v") for m in SOURCES[top])
     params = spec.rtl_parameters(top, preset, k_max)
     # Yosys 0.23's chparam cannot parse a negative value; the only negative one (SH_U = -4, a left
@@ -48,7 +60,7 @@ def script(preset: str, k_max: int, top: str = "kmem_top", share: bool = False, 
             raise ValueError(f"SH_U = {params['SH_U']}: Yosys cannot set negative parameters")
         del params["SH_U"]
     chp = " ".join(f"-set {k} {v}" for k, v in params.items())
-    steps = xilinx_steps(top, share, flatten)
+    steps = xilinx_steps(top, share, flatten, lut_mul)
     return "\n".join([
         f"read_verilog -sv -I{RTL} {srcs}",
         f"chparam {chp} {top}",
@@ -112,11 +124,17 @@ def main(argv=None) -> int:
     ap.add_argument("--share", action="store_true", help="run Yosys' SAT-based share pass (slow at large K)")
     ap.add_argument("--flatten", action="store_true",
                     help="flatten before synthesis (one netlist: cross-module optimisation, far slower at large K)")
+    ap.add_argument("--lut-mul", type=int, default=0, metavar="W",
+                    help="build every product with an operand of at most W bits from LUTs, not a DSP48E2 "
+                         "(8: CollectStat's; 9: also the PE's |d| products; 0: none, the default)")
     ap.add_argument("--out-dir", default="out/synth")
     a = ap.parse_args(argv)
-    out = Path(a.out_dir) / f"{a.top}-{a.preset}-k{a.k}{'-flat' if a.flatten else ''}"
+    if a.lut_mul < 0:
+        ap.error("--lut-mul must be >= 0")
+    out = Path(a.out_dir) / (f"{a.top}-{a.preset}-k{a.k}{'-flat' if a.flatten else ''}"
+                             + (f"-lutmul{a.lut_mul}" if a.lut_mul else ""))
     out.mkdir(parents=True, exist_ok=True)
-    (out / "synth.ys").write_text(script(a.preset, a.k, a.top, a.share, a.flatten))
+    (out / "synth.ys").write_text(script(a.preset, a.k, a.top, a.share, a.flatten, a.lut_mul or None))
     t0 = time.perf_counter()
     r = subprocess.run(["yosys", "-q", "-l", "yosys.log", "synth.ys"], cwd=out)
     wall = time.perf_counter() - t0
@@ -133,7 +151,8 @@ def main(argv=None) -> int:
              re.findall(r"Longest topological path in (\S+) \(length=(\d+)\)", (out / "ltp.txt").read_text())]
     st["ltp"], st["ltp_module"] = max(paths) if paths else (None, None)
     st["wall_s"] = round(wall, 1)
-    mode = "flattened" if a.flatten else "hierarchical"
+    mode = ("flattened" if a.flatten else "hierarchical") + (
+        f"; products with an operand of <= {a.lut_mul} bits in LUTs" if a.lut_mul else "")
     print(f"Yosys synth_xilinx -family xcup, {a.top} ({mode}), {a.preset}, K_MAX = {a.k} ({wall:.0f} s)")
     print("| resource | used | ZCU102 | share | paper (GAME, K=128) |")
     print("|---|---:|---:|---:|---:|")
@@ -149,7 +168,7 @@ def main(argv=None) -> int:
             print(f"| {r['module']} | {r['instances']} | {r['LUT']} | {r['FF']} | {r['DSP']} | {r['SRL']} | "
                   f"{r['RAMB18']} | {r['RAMB36']} |")
     write_json(out / "synth.json", {"top": a.top, "preset": a.preset, "k_max": a.k, "share": a.share,
-                                    "flatten": a.flatten, **st})
+                                    "flatten": a.flatten, "lut_mul": a.lut_mul, **st})
     return 0
 
 
