@@ -19,6 +19,9 @@
 //   D5 an error response sets err, which stays set until the next start; after
 //      cancel no burst is requested and the output stays idle;
 //   D6 busy stays high while any requested beat is due.
+// Inductive strengthening (asserted too, so that k-induction closes): the FIFO
+// credit (credit + beats requested and not arrived + the inner FIFO's words, read
+// from its formal-only output f_words, = FIFO_DEPTH) and the block's bookkeeping.
 // Covers: two bursts outstanding, a burst split at 4 KiB, a transfer with an
 // error beat that ends, a cancel that ends.
 
@@ -167,6 +170,13 @@ always @(*) begin
         if (f_cancelled || !f_active) begin
             assert(req_left_reg == 0);
         end
+        // the block as the transfer named it, and the bytes requested so far from its start
+        // (the burst on AR counted): the address bookkeeping behind D3
+        assert(!f_base[ADDR_WIDTH] && f_end == f_base + ((ADDR_WIDTH+1)'(f_beats) << BSH));
+        assert(f_end <= (ADDR_WIDTH+1)'(1) << ADDR_WIDTH);
+        assert(f_next + f_ar_bytes == f_base + ((ADDR_WIDTH+1)'(f_requested) << BSH));
+        // the credit: FIFO slots neither filled nor reserved, so reserved + filled + free = depth
+        assert(32'(credit_reg) + 32'(pending_reg) + 32'(f_fifo_words) == FIFO_DEPTH);
     end
 end
 

@@ -148,6 +148,9 @@ assign m_axi_rready = fifo_in_ready;
 wire [DATA_WIDTH-1:0] fifo_data;
 wire fifo_user, fifo_last, fifo_valid;
 wire fifo_pop = fifo_valid && (flush_reg || m_axis_tready);
+`ifdef FORMAL_AXI_RD_DMA
+wire [CW:0] f_fifo_words;  // the FIFO's words (formal only: formal/axi_rd_dma_props.vh)
+`endif
 
 axis_fifo #(
     .DATA_WIDTH(DATA_WIDTH + 1), .DEPTH(FIFO_DEPTH)
@@ -157,6 +160,9 @@ axis_fifo #(
     .s_axis_tvalid(m_axi_rvalid), .s_axis_tready(fifo_in_ready),
     .m_axis_tdata({fifo_user, fifo_data}), .m_axis_tlast(fifo_last), .m_axis_tvalid(fifo_valid),
     .m_axis_tready(fifo_pop)
+`ifdef FORMAL_AXI_RD_DMA
+    , .f_words(f_fifo_words)
+`endif
 );
 
 assign m_axis_tdata = fifo_data;

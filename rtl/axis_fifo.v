@@ -39,6 +39,11 @@ module axis_fifo #
     output wire                   m_axis_tlast,
     output wire                   m_axis_tvalid,
     input  wire                   m_axis_tready
+`ifdef FORMAL_FIFO_WORDS
+    ,
+    // formal only (formal/axi_rd_dma.sby): the words held, RAM and output register
+    output wire [$clog2(DEPTH)+1:0] f_words
+`endif
 );
 
 localparam ADDR_WIDTH = $clog2(DEPTH);
@@ -91,6 +96,16 @@ always @(posedge clk) begin
         m_valid_reg <= 1'b0;
     end
 end
+
+`ifdef FORMAL_FIFO_WORDS
+wire [ADDR_WIDTH:0] f_ram_words = wr_ptr_reg - rd_ptr_reg;  // modulo 2 DEPTH
+assign f_words = (ADDR_WIDTH+2)'(f_ram_words) + (ADDR_WIDTH+2)'(m_valid_reg);
+always @(*) begin
+    if (!rst) begin
+        assert(f_ram_words <= (ADDR_WIDTH+1)'(DEPTH));  // the pointers never overrun
+    end
+end
+`endif
 
 `ifdef FORMAL_AXIS_PIPE
 // ---------------------------------------------------------------- formal (formal/axis_fifo.sby)

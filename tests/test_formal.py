@@ -1,4 +1,4 @@
-"""make formal's CI subset: the AXI-stream pipes, the AXI-Lite slave and the AXI4 write master proven
+"""make formal's CI subset: the AXI-stream pipes, the AXI-Lite slave and both AXI4 masters proven
 by k-induction, every cover statement reached, and each property mutation caught (pymodel/hw/formal.py)."""
 
 from __future__ import annotations

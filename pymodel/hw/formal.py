@@ -31,7 +31,7 @@ ROOT = paths.REPO
 FORMAL = ROOT / "formal"
 
 # (sby file, quick): every job of make formal; --quick runs those marked True
-JOBS = [("axis_register.sby", True), ("axis_fifo.sby", True), ("kmem_regs.sby", True), ("axi_rd_dma.sby", False),
+JOBS = [("axis_register.sby", True), ("axis_fifo.sby", True), ("kmem_regs.sby", True), ("axi_rd_dma.sby", True),
         ("stat_writer.sby", True), ("rnd_shift.sby", True)]
 
 # (what, sby file, source, original text, mutated text, quick)
@@ -52,7 +52,7 @@ MUTATIONS = [
      "        lim = PAGE_NEAR || 32'(bi) > PAGE_FROM ? BLW'(PAGE_BEATS - 32'(bi)) : BLW'(MAX_BURST_LEN);",
      "        lim = BLW'(MAX_BURST_LEN);", False),
     ("a burst requested without FIFO credit", "axi_rd_dma.sby", "axi_rd_dma.v",
-     "             && credit_reg >= CW'(len);", "             && 1'b1;", False),
+     "             && credit_reg >= CW'(len);", "             && 1'b1;", True),
     ("write burst ignores the 4 KiB boundary", "stat_writer.sby", "axi_burst_len.vh",
      "        lim = PAGE_NEAR || 32'(bi) > PAGE_FROM ? BLW'(PAGE_BEATS - 32'(bi)) : BLW'(MAX_BURST_LEN);",
      "        lim = BLW'(MAX_BURST_LEN);", True),
@@ -163,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", default="", help="jobs and mutations whose name contains TEXT")
     ap.add_argument("--out-dir", default=str(ROOT / "out" / "formal"))
     ap.add_argument("--bmc-depth", type=int, default=None,
-                    help="override the depth of the bounded (bmc) tasks, e.g. 24 for axi_rd_dma")
+                    help="override the depth of the bounded (bmc) tasks of a job that has them")
     ap.add_argument("--timeout", type=int, default=1800, help="seconds per job (default 1800)")
     args = ap.parse_args(argv)
     out = Path(args.out_dir)
