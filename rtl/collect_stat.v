@@ -185,8 +185,7 @@ endgenerate
 // one can be emitted on the edge after the last accumulation, before sel_reg could hold it.
 wire [KW-1:0] rec = idx_reg[IW-2:3];
 wire [2:0] field = idx_reg[2:0];
-// (KIW bits: the trailer's index, k_active, may alias a record there, which is ignored)
-reg [KIW-1:0] sel_rec_reg;
+reg [KIW-1:0] sel_rec_reg;  // KIW bits: at the trailer it may alias a record (see above)
 wire [KIW-1:0] rec_i = sel_rec_reg;
 
 // level lv pairs the candidates 2q and 2q + 1 (which differ in bit lv of rec_i), in place
