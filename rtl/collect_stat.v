@@ -21,12 +21,12 @@
  * After the point with tlast, the statistics block is streamed out as 64-bit
  * words in DDR order: for k < k_active the record eta, rho_x, rho_y, rho_z,
  * tau_x, tau_y, tau_z, 0 (sign-extended), then the trailer record dropped,
- * points, 0 x 6; tlast on its last word. The record of a word is selected a
- * cycle ahead, into a register (sel_reg: a K_MAX-way multiplexer between two
- * registers); record 0's words, which can follow the last accumulation at once,
- * come straight from component 0. The accumulators are cleared when
- * the last word is taken (and by rst), so the next pass starts at zero; no
- * point is accepted during the readout.
+ * points, 0 x 6; tlast on its last word. The record of a word is selected two
+ * words ahead, through two registered stages (grp_reg, sel_reg: the K_MAX-way
+ * multiplexer cut in two); record 0's words, which can follow the last
+ * accumulation at once, come straight from component 0. The accumulators are
+ * cleared when the last word is taken (and by rst), so the next pass starts at
+ * zero; no point is accepted during the readout.
  * Latency: the first statistics word is presented 6 clock edges after the edge
  * that accepted the tlast point (four for the accumulation pipeline to drain,
  * one to see it empty, one to load the output register); the readout then takes
@@ -172,40 +172,63 @@ generate
 endgenerate
 
 // ---------------------------------------------------------------- readout mux
-// One record is selected (a balanced tree of 2:1 multiplexers over the REC_BITS real bits of the
-// records: KIW levels, not a priority chain over 64-bit words, and written as a tree so that no
-// tool turns an indexed read into a wide shifter), then one of its fields is widened to the
-// 64-bit word.
-// rec = k_active is the trailer; there rec_i may alias a record, which is ignored.
-// The multiplexer sits between two registers: sel_rec_reg, the record of the next nonzero word
-// (it moves on when a record's field 6, its last nonzero word, is emitted, so that it is a record
-// ahead while field 7, the zero, is out), and sel_reg, loaded every cycle. When record r >= 1's
-// first word is due, sel_reg has held record r since at least the edge before, and no accumulator
-// has changed since the readout began. Record 0's words come from component 0 directly: the first
-// one can be emitted on the edge after the last accumulation, before sel_reg could hold it.
+// One record is selected (balanced trees of 2:1 multiplexers over the REC_BITS real bits of the
+// records, not a priority chain over 64-bit words, and written as trees so that no tool turns an
+// indexed read into a wide shifter), then one of its fields is widened to the 64-bit word.
+// rec = k_active is the trailer; there the record select may alias a record, which is ignored.
+// The K_MAX-way selection is cut in two registered stages: the low KLO bits of the record choose
+// one record in each group of 2^KLO (grp_reg, 2^KHI records), the high KHI bits one group
+// (sel_reg). sel_rec_reg, the record of the next nonzero word, moves on when a record's field 5 is
+// emitted, and both stages load only on an emitted word, so that whatever the stalls record r
+// (r >= 1) is in grp_reg from the emission of record r - 1's field 6 and in sel_reg from that of
+// its field 7 (the zero word) until record r's field 7: it is read for words 0 to 6. The second
+// stage may select with sel_rec_reg's live high bits: they change only as record r - 1's field 5
+// is emitted, and what sel_reg loads with field 6 is never read (field 7 is the zero word). No
+// accumulator changes during the readout. Record 0's words come from component 0 directly: the
+// first one can be emitted on the edge after the last accumulation, before the stages could hold
+// it.
+localparam KLO = (KIW + 1) / 2;  // record-select bits of the first stage
+localparam KHI = KIW - KLO;      // and of the second (0 when K_MAX <= 2)
+
 wire [KW-1:0] rec = idx_reg[IW-2:3];
 wire [2:0] field = idx_reg[2:0];
 reg [KIW-1:0] sel_rec_reg;  // KIW bits: at the trailer it may alias a record (see above)
 wire [KIW-1:0] rec_i = sel_rec_reg;
 
-// level lv pairs the candidates 2q and 2q + 1 (which differ in bit lv of rec_i), in place
+// level lv pairs the candidates 2q and 2q + 1 (which differ in bit lv of the select), in place;
+// after KLO levels cand[g] is group g's record
 reg [REC_BITS-1:0] cand [0:(1<<KIW)-1];
+reg [(1<<KHI)*REC_BITS-1:0] grp_reg;  // flat, so that no tool infers a memory
+reg [REC_BITS-1:0] gcand [0:(1<<KHI)-1];
 reg [REC_BITS-1:0] sel_reg;
-integer lv, q;
+integer lv, q, g;
 
 always @* begin
     for (q = 0; q < (1 << KIW); q = q + 1) begin
         cand[q] = rec_bits[q];
     end
-    for (lv = 0; lv < KIW; lv = lv + 1) begin
+    for (lv = 0; lv < KLO; lv = lv + 1) begin
         for (q = 0; q < ((1 << KIW) >> (lv + 1)); q = q + 1) begin
             cand[q] = rec_i[lv] ? cand[2*q+1] : cand[2*q];
+        end
+    end
+    for (q = 0; q < (1 << KHI); q = q + 1) begin
+        gcand[q] = grp_reg[q*REC_BITS +: REC_BITS];
+    end
+    for (lv = 0; lv < KHI; lv = lv + 1) begin
+        for (q = 0; q < ((1 << KHI) >> (lv + 1)); q = q + 1) begin
+            gcand[q] = rec_i[KLO+lv] ? gcand[2*q+1] : gcand[2*q];
         end
     end
 end
 
 always @(posedge clk) begin
-    sel_reg <= cand[0];
+    if (emit) begin
+        for (g = 0; g < (1 << KHI); g = g + 1) begin
+            grp_reg[g*REC_BITS +: REC_BITS] <= cand[g];
+        end
+        sel_reg <= gcand[0];
+    end
 end
 
 wire [REC_BITS-1:0] sel = rec == {KW{1'b0}} ? rec_bits[0] : sel_reg;
@@ -252,7 +275,7 @@ always @(posedge clk) begin
         m_last_reg <= idx_reg == last_idx;
         m_valid_reg <= 1'b1;
         idx_reg <= idx_reg + 1'b1;
-        if (field == 3'd6) begin
+        if (field == 3'd5) begin
             sel_rec_reg <= KIW'(rec + 1'b1);
         end
     end else if (m_axis_tready) begin

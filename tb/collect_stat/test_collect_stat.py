@@ -125,7 +125,8 @@ async def run_test_throughput_and_latency(dut):
 
 # ------------------------------------------------------------------ pytest entry
 
-CASES = [("exp5", 4), ("exp2", 3), ("exp5", 1)]
+# K_MAX = 12: both readout stages select (2 bits each) and records 12 to 15 are padding
+CASES = [("exp5", 4), ("exp2", 3), ("exp5", 1), ("exp5", 12)]
 
 
 @pytest.mark.parametrize("preset,k_max", CASES, ids=lambda v: str(v))
