@@ -158,7 +158,7 @@ always @(*) begin
         if (m_axi_arvalid) begin
             assert({1'b0, m_axi_araddr} == f_next);
         end
-        assert(pending_reg == LEN_WIDTH'(f_due) + (m_axi_arvalid ? LEN_WIDTH'(m_axi_arlen) + 1'b1 : {LEN_WIDTH{1'b0}}));
+        assert(32'(pending_reg) == 32'(f_due) + (m_axi_arvalid ? 32'(m_axi_arlen) + 1 : 0));
         if (f_active && !f_cancelled) begin
             assert(addr_reg == ADDR_WIDTH'(f_next + f_ar_bytes));  // (modulo: a block may end at the top)
             assert(f_requested + (LEN_WIDTH+1)'(req_left_reg) == (LEN_WIDTH+1)'(f_beats));

@@ -106,7 +106,7 @@ end
 reg [ADDR_WIDTH-1:0] addr_reg;
 reg [LEN_WIDTH-1:0] req_left_reg;   // beats not yet requested
 reg [LEN_WIDTH-1:0] rcv_left_reg;   // beats of the transfer not yet arrived (tlast)
-reg [LEN_WIDTH-1:0] pending_reg;    // requested, not yet arrived
+reg [CW-1:0] pending_reg;           // requested, not yet arrived: <= FIFO_DEPTH (the credit), so CW bits
 reg [CW-1:0] credit_reg;            // FIFO slots neither filled nor reserved
 reg flush_reg;
 reg err_reg;
@@ -179,7 +179,7 @@ wire unused = &{1'b0, m_axi_rlast, m_axi_rresp[0], m_axi_rid};
 
 always @(posedge clk) begin
     credit_reg <= credit_reg - (issue ? CW'(len) : {CW{1'b0}}) + CW'(fifo_pop);
-    pending_reg <= pending_reg + (issue ? LEN_WIDTH'(len) : {LEN_WIDTH{1'b0}}) - LEN_WIDTH'(r_take);
+    pending_reg <= pending_reg + (issue ? CW'(len) : {CW{1'b0}}) - CW'(r_take);
 
     if (issue) begin
         araddr_reg <= addr_reg;
@@ -220,7 +220,7 @@ always @(posedge clk) begin
     if (rst) begin
         req_left_reg <= {LEN_WIDTH{1'b0}};
         rcv_left_reg <= {LEN_WIDTH{1'b0}};
-        pending_reg <= {LEN_WIDTH{1'b0}};
+        pending_reg <= {CW{1'b0}};
         credit_reg <= CW'(FIFO_DEPTH);
         arvalid_reg <= 1'b0;
         flush_reg <= 1'b0;
