@@ -17,7 +17,8 @@
 //   D4 outstanding beats (requested, not arrived) never exceed FIFO_DEPTH, and
 //      R is never back-pressured while any is due;
 //   D5 an error response sets err, which stays set until the next start; after
-//      cancel no burst is requested and the output stays idle;
+//      cancel no burst is requested, the output stays idle, and once busy falls
+//      the FIFO is empty (no beat left over for the next transfer's consumer);
 //   D6 busy stays high while any requested beat is due.
 // Inductive strengthening (asserted too, so that k-induction closes): the FIFO
 // credit (credit + beats requested and not arrived + the inner FIFO's words, read
@@ -147,6 +148,17 @@ always @(*) begin
         if (flush_reg) begin
             assert(!m_axis_tvalid);                                                      // D5
         end
+        if (f_cancelled && !busy) begin
+            assert(f_fifo_words == 0);                                                   // D5
+        end
+        // (induction) a flush ends with the FIFO empty, and only a beat taken on the last edge
+        // can be in the FIFO's RAM while its output is empty
+        if (f_cancelled && !flush_reg) begin
+            assert(f_fifo_words == 0 && f_due == 0 && !m_axi_arvalid);
+        end
+        if (f_fifo_words != 0 && !fifo_valid) begin
+            assert(landed_reg);
+        end
     end
 end
 
@@ -185,6 +197,6 @@ always @(posedge clk) begin
         cover(f_due > 16'(MAX_BURST_LEN) && f_active);
         cover(f_ar_hs && 13'(m_axi_araddr[11:0]) + 13'(f_len_bytes) == 13'h1000 && m_axi_arlen + 1 < MAX_BURST_LEN);
         cover($past(f_active && busy) && !busy && f_err_seen && !f_cancelled);
-        cover($past(f_active && busy) && !busy && f_cancelled && $past(f_due != 0, 2));
+        cover($past(f_active && busy) && !busy && f_cancelled && $past(f_due != 0, 3));
     end
 end

@@ -17,7 +17,10 @@
 //      no configuration register; START then does not pulse;
 //   L5 no configuration register changes while a pass is busy, and START is a
 //      one-cycle pulse;
-//   L6 an unmapped write answers DECERR and changes nothing.
+//   L6 an unmapped write answers DECERR and changes nothing;
+//   L7 START pulses only in the cycle after a write taken while not busy (never right after
+//      reset), and every configuration register but CTRL's is then as it was in that cycle
+//      (what formal/kmem_regs_abs.v assumes in kmem_top's sequencer proof).
 // Covers: AW before W, W before AW, a write refused while busy, a read
 // stalled by RREADY, a write taken right after the previous response, START.
 
@@ -62,13 +65,18 @@ always @(posedge clk) begin
     end
 end
 
-wire [255:0] f_cfg = {alg, irq_en_reg, n, k, g_shift, a_shift, km_shift, pts_addr, par_addr, stat_addr};
+wire [257:0] f_cfg_noctrl = {n, k, g_shift, a_shift, km_shift, pts_addr, par_addr, stat_addr};
+wire [259:0] f_cfg = {alg, irq_en_reg, n, k, g_shift, a_shift, km_shift, pts_addr, par_addr, stat_addr};  // 2 + 32 + 16 + 3 * 6 + 3 * 64 bits
 
 always @(posedge clk) begin
     if (f_past_valid) begin
         if ($past(rst)) begin
             assert(!s_axil_bvalid && !s_axil_rvalid);                                   // L1
+            assert(!start);                                                             // L7
         end else if (!rst) begin
+            if (start) begin
+                assert(!$past(busy_now) && f_cfg_noctrl == $past(f_cfg_noctrl));       // L7
+            end
             if ($past(s_axil_bvalid && !s_axil_bready)) begin
                 assert(s_axil_bvalid && s_axil_bresp == $past(s_axil_bresp));           // L2
             end

@@ -15,10 +15,11 @@
  * Output: one beat per transfer; tlast on the last beat of the transfer; tuser
  * set on a beat whose response was SLVERR/DECERR. `err` is sticky per transfer
  * (cleared by start).
- * cancel: stop requesting, drop every beat still due (the output stays idle)
- * and go idle once all requested beats have arrived. busy is high from start
- * until the last beat has arrived (normal) or all are dropped (cancel); the FIFO
- * may still hold beats for the consumer when busy falls in normal operation.
+ * cancel: stop requesting, drop every beat still due and every beat in the FIFO
+ * (the output stays idle) and go idle once all requested beats have arrived and
+ * been dropped. busy is high from start until the last beat has arrived (normal)
+ * or all are dropped (cancel: the FIFO is then empty); the FIFO may still hold
+ * beats for the consumer when busy falls in normal operation.
  * start is honoured only while !busy and not in a cycle with cancel.
  */
 module axi_rd_dma #
@@ -109,6 +110,7 @@ reg [LEN_WIDTH-1:0] rcv_left_reg;   // beats of the transfer not yet arrived (tl
 reg [CW-1:0] pending_reg;           // requested, not yet arrived: <= FIFO_DEPTH (the credit), so CW bits
 reg [CW-1:0] credit_reg;            // FIFO slots neither filled nor reserved
 reg flush_reg;
+reg landed_reg;  // a beat taken from R in the cycle before: in the FIFO's RAM, not yet at its output
 reg err_reg;
 
 reg [ADDR_WIDTH-1:0] araddr_reg;
@@ -170,7 +172,10 @@ assign m_axis_tuser = fifo_user;
 assign m_axis_tlast = fifo_last;
 assign m_axis_tvalid = fifo_valid && !flush_reg;
 
-assign busy = req_left_reg != 0 || pending_reg != 0 || arvalid_reg || (flush_reg && fifo_valid);
+// while flushing, busy until the FIFO is empty: a beat taken on the last edge is in its RAM one
+// cycle before its output shows it (busy once fell there and left the beat for the next transfer's
+// consumer: found by formal/kmem_top.sby)
+assign busy = req_left_reg != 0 || pending_reg != 0 || arvalid_reg || (flush_reg && (fifo_valid || landed_reg));
 
 // the R channel's rlast is implied by the beat count; one ID
 // verilator lint_off UNUSED
@@ -180,6 +185,7 @@ wire unused = &{1'b0, m_axi_rlast, m_axi_rresp[0], m_axi_rid};
 always @(posedge clk) begin
     credit_reg <= credit_reg - (issue ? CW'(len) : {CW{1'b0}}) + CW'(fifo_pop);
     pending_reg <= pending_reg + (issue ? CW'(len) : {CW{1'b0}}) - CW'(r_take);
+    landed_reg <= r_take;
 
     if (issue) begin
         araddr_reg <= addr_reg;
@@ -224,6 +230,7 @@ always @(posedge clk) begin
         credit_reg <= CW'(FIFO_DEPTH);
         arvalid_reg <= 1'b0;
         flush_reg <= 1'b0;
+        landed_reg <= 1'b0;
         err_reg <= 1'b0;
         len_fresh_reg <= 1'b0;
     end

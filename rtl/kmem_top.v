@@ -256,6 +256,7 @@ wire [SLW-1:0] stat_beats = stat_beats_reg;
 
 // ---------------------------------------------------------------- sequencer
 localparam [2:0] S_IDLE = 3'd0, S_PARAM = 3'd1, S_POINTS = 3'd2, S_ABORT = 3'd3, S_END = 3'd4, S_CHECK = 3'd5;
+(* fsm_encoding = "none" *)  // as written: Yosys' re-encoding built a 9-level next-state function at K_MAX = 128
 reg [2:0] state_reg;
 reg wr_started_reg;
 reg [KW+3:0] word_cnt_reg;
@@ -448,18 +449,23 @@ assign m_axi_awcache = 4'b0011;
 assign m_axi_awprot = 3'b000;
 
 `ifndef SYNTHESIS
-// The check's timing argument, checked in simulation (docs/verification.md): in S_CHECK the
-// registered result equals the check of the configuration as it is now.
+// The check's timing argument, checked in simulation and in the sequencer's proof (S8 of
+// formal/kmem_top_props.vh; docs/verification.md): in S_CHECK the registered result equals the
+// check of the configuration as it is now.
+wire cfg_check_stale = cfg_ok_reg != (k_cfg != 16'd0 && k_cfg <= 16'(K_MAX) && n_cfg != 32'd0
+                                      && n_cfg <= (32'd1 << LOG2_N_MAX)
+                                      && buf_step2(buf_step1(pts_addr, pts_bytes))
+                                      && buf_step2(buf_step1(par_addr, par_bytes))
+                                      && buf_step2(buf_step1(stat_addr, stat_bytes)));
+`ifdef FORMAL_KMEM_TOP
+`include "kmem_top_props.vh"
+`else
 always @(posedge clk) begin
-    if (!rst && state_reg == S_CHECK
-            && cfg_ok_reg != (k_cfg != 16'd0 && k_cfg <= 16'(K_MAX) && n_cfg != 32'd0
-                              && n_cfg <= (32'd1 << LOG2_N_MAX)
-                              && buf_step2(buf_step1(pts_addr, pts_bytes))
-                              && buf_step2(buf_step1(par_addr, par_bytes))
-                              && buf_step2(buf_step1(stat_addr, stat_bytes)))) begin
+    if (!rst && state_reg == S_CHECK && cfg_check_stale) begin
         $fatal(1, "kmem_top: the configuration check is stale in S_CHECK (%m)");
     end
 end
+`endif
 `endif
 
 // verilator lint_off UNUSED

@@ -40,3 +40,17 @@ def test_every_mutation_still_applies(mutation):
     text = (RTL / source).read_text()
     assert text.count(original) == 1, f"{source}: the mutation's original text is not in the file exactly once"
     assert mutated != original
+
+
+def test_task_status_reads_the_verdict():
+    done = "SBY 1 [j_bmc] summary: engine_0 (smtbmc yices) returned pass\nSBY 1 [j_bmc] DONE (PASS, rc=0)\n"
+    assert formal.task_status(done) == "PASS"
+    assert formal.task_status("SBY 1 [j_bmc] DONE (FAIL, rc=2)\n") == "FAIL"
+    assert formal.task_status("no verdict") == "ERROR"
+    # ABC's counterexample whose witness could not be converted is a failed proof, not an error
+    abc = ("SBY 1 [j_bmc] engine_0: Status returned by engine: FAIL\n"
+           "SBY 1 [j_bmc] summary: engine_0 (abc bmc3) returned FAIL\nSBY 1 [j_bmc] DONE (ERROR, rc=16)\n")
+    assert formal.task_status(abc) == "FAIL"
+    # an error with no counterexample stays an error
+    err = "SBY 1 [j_bmc] summary: engine_0 (abc bmc3) returned ERROR\nDONE (ERROR, rc=16)\n"
+    assert formal.task_status(err) == "ERROR"
