@@ -73,15 +73,16 @@ MUTATIONS = [
     ("a write error response ignored", "stat_writer.sby", "stat_writer.v",
      "    if (m_axi_bvalid && m_axi_bresp[1]) begin\n        err_reg <= 1'b1;",
      "    if (m_axi_bvalid && m_axi_bresp[1]) begin\n        err_reg <= err_reg;", False),
-    # kmem_top's sequencer (bounded: its job is BMC). A bug that shows only at the end of a whole pass
-    # (S4-S6, e.g. a statistics block one record short) needs the job's full depth to be caught, most of
-    # an hour here per mutation: none is listed
+    # kmem_top's sequencer (bounded: its job is BMC)
     ("DONE before the last write response", "kmem_top.sby", "kmem_top.v",
      "end else if (wr_started_reg && !wr_busy) begin", "end else if (wr_started_reg) begin", False),
     ("a refused configuration still read", "kmem_top.sby", "kmem_top.v",
      "state_reg <= cfg_ok ? S_PARAM : S_END;", "state_reg <= S_PARAM;", False),
     ("K = 0 passes the configuration check", "kmem_top.sby", "kmem_top.v",
      "k_ok_reg <= k_cfg != 16'd0 && k_cfg <= 16'(K_MAX);", "k_ok_reg <= k_cfg <= 16'(K_MAX);", False),
+    ("the statistics block one record short", "kmem_top.sby", "kmem_top.v",
+     "stat_beats_reg <= SLW'(((32'(k_cfg) + 1) * 64) >> BSH);", "stat_beats_reg <= SLW'((32'(k_cfg) * 64) >> BSH);",
+     False),
 ]
 
 
