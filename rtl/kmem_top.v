@@ -256,7 +256,9 @@ wire [SLW-1:0] stat_beats = stat_beats_reg;
 
 // ---------------------------------------------------------------- sequencer
 localparam [2:0] S_IDLE = 3'd0, S_PARAM = 3'd1, S_POINTS = 3'd2, S_ABORT = 3'd3, S_END = 3'd4, S_CHECK = 3'd5;
-(* fsm_encoding = "none" *)  // as written: Yosys' re-encoding built a 9-level next-state function at K_MAX = 128
+// encoding kept as written: in one K_MAX = 128 levels run Yosys' re-encoded next-state logic was a
+// 9-level path (docs/synthesis.md, where it stands)
+(* fsm_encoding = "none" *)
 reg [2:0] state_reg;
 reg wr_started_reg;
 reg [KW+3:0] word_cnt_reg;
