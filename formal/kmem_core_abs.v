@@ -11,7 +11,9 @@
  * any delay, it presents the statistics block, (k_active + 1) * 8 words of any value,
  * TVALID held with TDATA/TLAST stable until TREADY, gaps anywhere, TLAST on the last;
  * it then takes points again. rst returns it to taking points. Every behaviour of the
- * real core (rtl/kmem_core.v, simulated bit-exact against the model) is one of these.
+ * real core (rtl/kmem_core.v, simulated bit-exact against the model) is one of these, given
+ * what this proof shows kmem_top does (C1 below; S7: no point offered after the N-th until
+ * the block is out): formal/kmem_core.sby checks it of the real core (K1-K5, BMC).
  *
  * Asserted (the core's header contract, so the proof shows kmem_top keeps it):
  *   C1 from the first point of a pass taken to its last statistics word taken, the

@@ -190,6 +190,13 @@ wire [SIDE_W+IXW:0] rq_user;
 wire rq_tlast_unused;
 wire rq_valid;
 wire out_free;
+`ifdef FORMAL_ALLOCATE_RESP
+// the reciprocal's stages, for the formal properties below (formal/allocate_resp.sby defines
+// FORMAL_RECIP_ROWS, which gives recip_unit these ports)
+localparam F_RQ_SIDE = SIDE_W + IXW + 2;  // recip_unit's {tlast, tuser}
+wire [17:0] f_rq_valid;
+wire [18*F_RQ_SIDE-1:0] f_rq_side;
+`endif
 
 recip_unit #(
     .S_WIDTH(BW_S),
@@ -207,6 +214,11 @@ recip_unit #(
     .m_axis_tlast(rq_tlast_unused),
     .m_axis_tvalid(rq_valid),
     .m_axis_tready(out_free)
+`ifdef FORMAL_ALLOCATE_RESP
+    ,
+    .f_stage_valid(f_rq_valid),
+    .f_stage_side(f_rq_side)
+`endif
 );
 
 wire        rq_zero = rq_data[21];
@@ -288,6 +300,37 @@ always @(posedge clk) begin
         m_drop_reg <= 1'b0;
     end
 end
+
+`ifdef FORMAL_ALLOCATE_RESP
+// ---------------------------------------------------------------- formal (formal/allocate_resp.sby)
+// the LATENCY stages as one chain: the input register and the tree levels (moved with the
+// reciprocal, by advance), the reciprocal's 18, the three output stages (moved by out_free);
+// tlast is the sideband carried unchanged (through the tree's side_reg and the reciprocal's tuser)
+localparam F_STAGES = LEVELS + 22;
+localparam F_TAG_W = 1;
+localparam F_PAY_W = K_MAX * BW_R + 2;
+wire [F_STAGES-1:0] f_stage_valid;
+wire [F_STAGES-1:0] f_stage_load;
+wire [F_STAGES-1:0] f_stage_tag;
+wire f_in_tag = s_axis_tlast;
+wire [F_PAY_W-1:0] f_out_payload = {m_axis_tuser, m_axis_tlast, m_axis_tdata};
+generate
+    for (l = 0; l <= LEVELS; l = l + 1) begin : gen_f_tree
+        assign f_stage_valid[l] = level[l][NODE_W-1];
+        assign f_stage_tag[l] = side_reg[l][SIDE_W-1];
+        assign f_stage_load[l] = advance;
+    end
+    for (n = 0; n < 18; n = n + 1) begin : gen_f_recip
+        assign f_stage_valid[LEVELS+1+n] = f_rq_valid[n];
+        assign f_stage_tag[LEVELS+1+n] = f_rq_side[n*F_RQ_SIDE + SIDE_W - 1];
+        assign f_stage_load[LEVELS+1+n] = advance;
+    end
+endgenerate
+assign f_stage_valid[F_STAGES-1 -: 3] = {m_valid_reg, valid_q2, valid_q1};
+assign f_stage_tag[F_STAGES-1 -: 3] = {m_last_reg, last_q2, last_q1};
+assign f_stage_load[F_STAGES-1 -: 3] = {3{out_free}};
+`include "shift_pipe_props.vh"
+`endif
 
 endmodule
 

@@ -247,9 +247,12 @@ endgenerate
 wire [PHI_BW-1:0] phi_unused = phi_data[2*N_ROM*PHI_BW-1 -: PHI_BW];
 
 `ifndef SYNTHESIS
+`ifndef FORMAL
 // The header's contracts, checked in simulation (docs/verification.md): parameters are written only
 // while no point is in the pipeline or entering it, A_SHIFT holds while they are written, and a
-// delayed A lands before any point has passed stage 9 (where it is read).
+// delayed A lands before any point has passed stage 9 (where it is read). Not compiled in a formal
+// run (Yosys' read -formal defines FORMAL, not SYNTHESIS): the first and the third are assertions
+// of the core's job there (below), the second is not in any formal run.
 reg contract_wr_reg;
 reg [5:0] contract_a_shift_reg;
 // the window in which A_SHIFT is read: from the first write until the last one's A is shifted
@@ -267,6 +270,41 @@ always @(posedge clk) begin
         $fatal(1, "calprob: A written after a point passed the stage that reads it (%m)");
     end
 end
+`endif
+`endif
+
+`ifdef FORMAL_KMEM_CORE
+// The header's contracts in the core's formal run (formal/kmem_core.sby; the simulation checks
+// above are not compiled in formal runs), where they follow from the core's contract: no parameter
+// written while a point is in the pipeline or entering it, and a delayed A lands before any point
+// has passed stage 9. CalProb's own job (formal/calprob.sby) leaves the parameter port free, so
+// neither holds there.
+reg f_cp_past_valid = 1'b0;
+always @(posedge clk) f_cp_past_valid <= 1'b1;
+always @(*) begin
+    if (f_cp_past_valid && !rst) begin
+        if (param_wr_en) begin
+            assert(valid_reg == {STAGES{1'b0}} && !(s_axis_tvalid && advance));
+        end
+        if (a_en_reg[3]) begin
+            assert(valid_reg[STAGES-1:8] == {(STAGES-8){1'b0}});
+        end
+    end
+end
+`endif
+
+`ifdef FORMAL_CALPROB
+// ---------------------------------------------------------------- formal (formal/calprob.sby)
+// the 13 stages as one chain moved by advance; tlast is the sideband carried unchanged
+localparam F_STAGES = STAGES;
+localparam F_TAG_W = 1;
+localparam F_PAY_W = K_MAX * BW_V + 1;
+wire [F_STAGES-1:0] f_stage_valid = valid_reg;
+wire [F_STAGES-1:0] f_stage_load = {F_STAGES{advance}};
+wire [F_STAGES-1:0] f_stage_tag = last_reg;
+wire f_in_tag = s_axis_tlast;
+wire [F_PAY_W-1:0] f_out_payload = {m_axis_tlast, m_axis_tdata};
+`include "shift_pipe_props.vh"
 `endif
 
 endmodule

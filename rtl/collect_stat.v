@@ -303,11 +303,19 @@ end
 // collect_stat_acc's header contract, checked in simulation (docs/verification.md): its clear (the
 // last word taken) never comes while a point is in the accumulation pipeline. A design check: no
 // point is taken during the readout, and the readout starts only once the pipeline is empty.
+// In a formal run (read -formal defines FORMAL) the same rule is J6 of formal/collect_stat_props.vh.
+`ifndef FORMAL
 always @(posedge clk) begin
     if (!rst && finish && pipe_reg != 4'd0) begin
         $fatal(1, "collect_stat: contract broken: the accumulators cleared with a point in the pipeline (%m)");
     end
 end
+`endif
+`endif
+
+`ifdef FORMAL_COLLECT_STAT
+// ---------------------------------------------------------------- formal (formal/collect_stat.sby)
+`include "collect_stat_props.vh"
 `endif
 
 endmodule

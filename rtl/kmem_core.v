@@ -146,8 +146,11 @@ wire unused = &{1'b0, pf_last_unused};
 // verilator lint_on UNUSED
 
 `ifndef SYNTHESIS
+`ifndef FORMAL
 // The header's contract, checked in simulation (docs/verification.md): from the first point of a
 // pass taken to its last statistics word taken, the settings hold and no parameter is written.
+// In a formal run (read -formal defines FORMAL) it is an assumption of formal/kmem_core_props.vh
+// and a property of the sequencer's proof (C1 in formal/kmem_core_abs.v).
 wire [KW+18:0] contract_settings = {alg, k_active, g_shift, a_shift, km_shift};
 reg [KW+18:0] contract_settings_reg;
 reg contract_in_pass_reg;
@@ -169,6 +172,12 @@ always @(posedge clk) begin
         contract_in_pass_reg <= 1'b0;
     end
 end
+`endif
+`endif
+
+`ifdef FORMAL_KMEM_CORE
+// ---------------------------------------------------------------- formal (formal/kmem_core.sby)
+`include "kmem_core_props.vh"
 `endif
 
 endmodule

@@ -51,6 +51,13 @@ module recip_unit #
     output wire                   m_axis_tlast,
     output wire                   m_axis_tvalid,
     input  wire                   m_axis_tready
+`ifdef FORMAL_RECIP_ROWS
+    ,
+    // formal only (formal/recip_unit.sby, formal/allocate_resp.sby): each of the 18 stages' valid
+    // and {tlast, tuser}, input side first (normalisation 1 and 2, then the 16 division rows)
+    output wire [17:0]                    f_stage_valid,
+    output wire [18*(USER_WIDTH+1)-1:0]   f_stage_side
+`endif
 );
 
 localparam Q_WIDTH = 16;
@@ -177,6 +184,31 @@ assign m_axis_tuser = row_out[USER_WIDTH-1:0];
 assign m_axis_tlast = row_out[USER_WIDTH];
 
 `undef ROW_VALID
+
+`ifdef FORMAL_RECIP_ROWS
+assign f_stage_valid[0] = n1_valid_reg;
+assign f_stage_side[0 +: SIDE_WIDTH] = n1_side_reg;
+generate
+    for (k = 0; k <= STAGES; k = k + 1) begin : gen_f_stage
+        assign f_stage_valid[k+1] = row[k][ROW_WIDTH-1];
+        assign f_stage_side[(k+1)*SIDE_WIDTH +: SIDE_WIDTH] = row[k][SIDE_WIDTH-1:0];
+    end
+endgenerate
+`endif
+
+`ifdef FORMAL_RECIP_UNIT
+// ---------------------------------------------------------------- formal (formal/recip_unit.sby)
+// the 18 stages as one chain moved by advance; {tlast, tuser} is the sideband carried unchanged
+// (formal/recip_unit.sby defines FORMAL_RECIP_ROWS too, for the stage vectors)
+localparam F_STAGES = STAGES + 2;
+localparam F_TAG_W = SIDE_WIDTH;
+localparam F_PAY_W = 24 + SIDE_WIDTH;
+wire [F_STAGES*F_TAG_W-1:0] f_stage_tag = f_stage_side;
+wire [F_STAGES-1:0] f_stage_load = {F_STAGES{advance}};
+wire [F_TAG_W-1:0] f_in_tag = {s_axis_tlast, s_axis_tuser};
+wire [F_PAY_W-1:0] f_out_payload = {m_axis_tlast, m_axis_tuser, m_axis_tdata};
+`include "shift_pipe_props.vh"
+`endif
 
 // the remainder of the last stage is not needed
 // verilator lint_off UNUSED

@@ -49,6 +49,16 @@ def test_every_mutation_still_applies(mutation):
     assert proofs and (not task or task in proofs), (sby_task, proofs)
 
 
+def test_every_proof_file_is_a_job():
+    """A formal/*.sby that make formal does not run proves nothing: every one is in JOBS, and every
+    job has at least one mutation its proof must catch."""
+    files = {p.name for p in formal.FORMAL.glob("*.sby")}
+    jobs = [name for name, _quick in formal.JOBS]
+    assert sorted(jobs) == sorted(files)
+    mutated = {sby_task.partition(":")[0] for _w, sby_task, *_rest in formal.MUTATIONS}
+    assert set(jobs) <= mutated, sorted(set(jobs) - mutated)
+
+
 def test_task_status_reads_the_verdict():
     done = "SBY 1 [j_bmc] summary: engine_0 (smtbmc yices) returned pass\nSBY 1 [j_bmc] DONE (PASS, rc=0)\n"
     assert formal.task_status(done) == "PASS"

@@ -33,7 +33,8 @@ FORMAL = ROOT / "formal"
 # (sby file, quick): every job of make formal; --quick runs those marked True
 JOBS = [("axis_register.sby", True), ("axis_fifo.sby", True), ("kmem_regs.sby", True), ("axi_rd_dma.sby", True),
         ("stat_writer.sby", True), ("rnd_shift.sby", True), ("point_unpack.sby", True),
-        ("param_load.sby", True), ("kmem_top.sby", False)]
+        ("param_load.sby", True), ("calprob.sby", True), ("recip_unit.sby", False), ("allocate_resp.sby", False),
+        ("collect_stat.sby", True), ("kmem_core.sby", False), ("kmem_top.sby", False)]
 
 # (what, sby file[:task], source, original text, mutated text, quick); with ":task" the mutation
 # runs that proof task only, else every proof task of the job
@@ -88,6 +89,28 @@ MUTATIONS = [
      "lane_reg <= lane_last ? {LW{1'b0}} : lane_reg + 1'b1;", "lane_reg <= {LW{1'b0}};", False),
     ("a parameter beat taken before its last record", "param_load.sby", "param_load.v",
      "assign s_axis_tready = left_reg != 0 && lane_last;", "assign s_axis_tready = left_reg != 0;", False),
+    # the datapath's stream ports
+    ("CalProb's tlast moves on a stall", "calprob.sby", "calprob.v",
+     "        last_reg <= {last_reg[STAGES-2:0], s_axis_tlast};\n    end",
+     "    end\n        last_reg <= {last_reg[STAGES-2:0], s_axis_tlast};", True),
+    ("CalProb moves while its output is stalled", "calprob.sby", "calprob.v",
+     "wire advance = !valid_reg[STAGES-1] || m_axis_tready;", "wire advance = 1'b1;", False),
+    ("a reciprocal row moves on a stall", "recip_unit.sby", "recip_unit.v",
+     "            if (advance) begin\n                row_reg <=",
+     "            if (1'b1) begin\n                row_reg <=", False),
+    ("AllocateResp's output overwritten while stalled", "allocate_resp.sby", "allocate_resp.v",
+     "assign out_free = !m_valid_reg || m_axis_tready;", "assign out_free = 1'b1;", False),
+    ("the dropped count ignores tuser", "collect_stat.sby", "collect_stat.v",
+     "dropped_reg <= dropped_reg + CNT_WIDTH'(s_r_axis_tuser);", "dropped_reg <= dropped_reg;", True),
+    ("the statistics TLAST one word early", "collect_stat.sby", "collect_stat.v",
+     "m_last_reg <= idx_reg == last_idx;", "m_last_reg <= idx_reg + 1'b1 == last_idx;", False),
+    ("a point accumulated during the readout", "collect_stat.sby", "collect_stat.v",
+     "wire take = !readout_reg && s_r_axis_tvalid && s_z_axis_tvalid;",
+     "wire take = s_r_axis_tvalid && s_z_axis_tvalid;", False),
+    ("the readout starts before the accumulation drains", "collect_stat.sby", "collect_stat.v",
+     "wire emit = readout_reg && pipe_reg == 4'd0 && out_free", "wire emit = readout_reg && out_free", False),
+    ("CollectStat ends the pass on CalProb's tlast", "kmem_core.sby:bmc", "kmem_core.v",
+     ".s_r_axis_tlast(ar_last)", ".s_r_axis_tlast(cp_last)", False),
     # kmem_top's sequencer (bounded: its job is BMC)
     ("DONE before the last write response", "kmem_top.sby:bmc", "kmem_top.v",
      "end else if (wr_started_reg && !wr_busy) begin", "end else if (wr_started_reg) begin", False),
