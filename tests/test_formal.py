@@ -1,5 +1,6 @@
-"""make formal's CI subset: the AXI-stream pipes, the AXI-Lite slave and both AXI4 masters proven
-by k-induction, every cover statement reached, and each property mutation caught (pymodel/hw/formal.py)."""
+"""make formal's CI subset: the AXI-stream pipes, the AXI-Lite slave, both AXI4 masters, GetData's
+unpacker, the parameter load and the stream ports of CalProb and CollectStat proven by k-induction,
+every cover statement reached, and each property mutation caught (pymodel/hw/formal.py)."""
 
 from __future__ import annotations
 
