@@ -1,9 +1,9 @@
 // Formal properties of CollectStat's stream ports (rtl/collect_stat.v), included at the end of the
 // module under `ifdef FORMAL_COLLECT_STAT (the module is then the top of formal/collect_stat.sby).
 //
-// Assumed: reset in the first cycle, free after; 1 <= k_active <= K_MAX, and k_active stable from
-// the first point of a pass taken to its last statistics word taken (the core's contract, which
-// the sequencer's proof shows kmem_top keeps: C1). Nothing of the two sources (either TVALID may
+// Assumed: reset in the first cycle, free after; from the first point of a pass taken to its last
+// statistics word taken, 1 <= k_active <= K_MAX and stable (the core's contract, which the
+// sequencer's proof shows kmem_top keeps: C1 and S8); free between passes. Nothing of the two sources (either TVALID may
 // fall without TREADY) or of the sink.
 // Asserted:
 //   J1 the join: a responsibility word is taken exactly when a point is (the two streams stay
@@ -71,7 +71,9 @@ always @(*) begin
     if (!f_past_valid) begin
         assume(rst);
     end
-    assume(k_active != {KW{1'b0}} && k_active <= KW'(K_MAX));
+    if (f_in_pass || f_r_hs) begin
+        assume(k_active != {KW{1'b0}} && k_active <= KW'(K_MAX));
+    end
     if (f_past_valid && f_in_pass && !rst) begin
         assume(k_active == f_k_reg);
     end

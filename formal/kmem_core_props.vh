@@ -5,8 +5,8 @@
 // real core in its place.
 //
 // Assumed (what the sequencer's proof shows kmem_top does: C1 and S7 of formal/kmem_top_props.vh):
-// reset in the first cycle, free after; 1 <= k_active <= K_MAX; from the first point of a pass
-// taken to its last statistics word taken the settings hold and no parameter is written; no
+// reset in the first cycle, free after; from the first point of a pass taken to its last
+// statistics word taken 1 <= k_active <= K_MAX, the settings hold and no parameter is written; no
 // parameter written in a cycle a point is offered (the K records come before the first point); no
 // point is offered from the pass's tlast point taken to its last statistics word taken (the
 // sequencer offers exactly N points a pass, then waits for the block). Points and parameters
@@ -68,7 +68,9 @@ always @(*) begin
     if (!f_past_valid) begin
         assume(rst);
     end
-    assume(k_active != {KW{1'b0}} && k_active <= KW'(K_MAX));
+    if (f_in_pass || f_s_hs) begin
+        assume(k_active != {KW{1'b0}} && k_active <= KW'(K_MAX));
+    end
     if (f_past_valid && f_in_pass && !rst) begin
         assume(f_settings == f_settings_reg);
         assume(!param_wr_en);
