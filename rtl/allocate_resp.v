@@ -193,9 +193,10 @@ wire out_free;
 `ifdef FORMAL_ALLOCATE_RESP
 // the reciprocal's stages, for the formal properties below (formal/allocate_resp.sby defines
 // FORMAL_RECIP_ROWS, which gives recip_unit these ports)
+localparam F_RQ_STAGES = 18;             // recip_unit's stages, the width of its formal ports
 localparam F_RQ_SIDE = SIDE_W + IXW + 2;  // recip_unit's {tlast, tuser}
-wire [17:0] f_rq_valid;
-wire [18*F_RQ_SIDE-1:0] f_rq_side;
+wire [F_RQ_STAGES-1:0] f_rq_valid;
+wire [F_RQ_STAGES*F_RQ_SIDE-1:0] f_rq_side;
 `endif
 
 recip_unit #(
@@ -306,7 +307,7 @@ end
 // the LATENCY stages as one chain: the input register and the tree levels (moved with the
 // reciprocal, by advance), the reciprocal's 18, the three output stages (moved by out_free);
 // tlast is the sideband carried unchanged (through the tree's side_reg and the reciprocal's tuser)
-localparam F_STAGES = LEVELS + 22;
+localparam F_STAGES = 1 + LEVELS + F_RQ_STAGES + 3;  // = LATENCY
 localparam F_TAG_W = 1;
 localparam F_PAY_W = K_MAX * BW_R + 2;
 wire [F_STAGES-1:0] f_stage_valid;
@@ -320,7 +321,7 @@ generate
         assign f_stage_tag[l] = side_reg[l][SIDE_W-1];
         assign f_stage_load[l] = advance;
     end
-    for (n = 0; n < 18; n = n + 1) begin : gen_f_recip
+    for (n = 0; n < F_RQ_STAGES; n = n + 1) begin : gen_f_recip
         assign f_stage_valid[LEVELS+1+n] = f_rq_valid[n];
         assign f_stage_tag[LEVELS+1+n] = f_rq_side[n*F_RQ_SIDE + SIDE_W - 1];
         assign f_stage_load[LEVELS+1+n] = advance;

@@ -98,17 +98,18 @@ def test_ebr_output_register_packed_when_it_is_the_same_circuit():
     assert ram["connections"]["OCEA"] == [3]
 
 
+# flip-flops neither block-register packer may take: a reset, a clock of their own, a clock enable
+# other than the block's (timing._ff_clock_enable, the one rule both packers share)
+_FF_NOT_PACKABLE = {"reset": {"lsr": 5}, "other_clock": {"clk": 7}, "two_enables": {"ce": 4}}
+
+
 @pytest.mark.parametrize("case", ["fanout", "reset", "other_clock", "two_enables", "logic_between"])
 def test_ebr_output_register_left_alone(case):
     cells = {"ram": _ebr([10, 11]), "f0": _tff(10, 20), "f1": _tff(11, 21)}
     if case == "fanout":  # the read bit also feeds logic
         cells["use"] = _lut([10], 30)
-    elif case == "reset":
-        cells["f1"] = _tff(11, 21, lsr=5)
-    elif case == "other_clock":
-        cells["f1"] = _tff(11, 21, clk=7)
-    elif case == "two_enables":
-        cells["f1"] = _tff(11, 21, ce=4)
+    elif case in _FF_NOT_PACKABLE:
+        cells["f1"] = _tff(11, 21, **_FF_NOT_PACKABLE[case])
     else:  # a LUT between the RAM and the flip-flop
         cells["l"] = _lut([11], 12)
         cells["f1"] = _tff(12, 21)
@@ -177,12 +178,8 @@ def test_mult_input_registers_left_alone(case):
     cells = {"m": _mult([20, 21], [], [40]), "fa0": _tff(10, 20), "fa1": _tff(11, 21)}
     if case == "logic_between":  # an operand bit from a LUT
         cells["fa1"] = _lut([11], 21)
-    elif case == "reset":
-        cells["fa1"] = _tff(11, 21, lsr=5)
-    elif case == "two_enables":
-        cells["fa1"] = _tff(11, 21, ce=4)
     else:
-        cells["fa1"] = _tff(11, 21, clk=7)
+        cells["fa1"] = _tff(11, 21, **_FF_NOT_PACKABLE[case])
     before = json.dumps(cells, sort_keys=True)
     assert timing.pack_mult_regs(_ecp5_netlist(cells)) == []
     assert json.dumps(cells, sort_keys=True) == before
