@@ -11,7 +11,10 @@
  * Throughput: one word per clock in and out at the same time, no bubbles.
  * Latency: a word accepted on clock edge t is on m_axis at edge t + 2.
  * Pointers are one bit wider than the address: empty when equal, full when
- * only the top bit differs.
+ * only the top bit differs. The empty flag is a register of its own (kept equal
+ * to the pointers' comparison; the formal job asserts it), so the RAM's read
+ * enable is one gate from registers: in a block RAM it is the port's clock
+ * enable, at the end of a long route.
  */
 module axis_fifo #
 (
@@ -60,11 +63,13 @@ reg [WORD_WIDTH-1:0] mem [0:DEPTH-1];
 
 reg [ADDR_WIDTH:0] wr_ptr_reg;
 reg [ADDR_WIDTH:0] rd_ptr_reg;
+reg [ADDR_WIDTH:0] rd_ptr_next_reg;  // rd_ptr_reg + 1
+reg                empty_reg;        // wr_ptr_reg == rd_ptr_reg
 
 reg [WORD_WIDTH-1:0] m_word_reg;
 reg                  m_valid_reg;
 
-wire empty = wr_ptr_reg == rd_ptr_reg;
+wire empty = empty_reg;
 wire full = wr_ptr_reg == {~rd_ptr_reg[ADDR_WIDTH], rd_ptr_reg[ADDR_WIDTH-1:0]};
 
 wire write = s_axis_tvalid && !full;
@@ -85,14 +90,25 @@ always @(posedge clk) begin
     if (read) begin
         m_word_reg <= mem[rd_ptr_reg[ADDR_WIDTH-1:0]];
         m_valid_reg <= 1'b1;
-        rd_ptr_reg <= rd_ptr_reg + 1'b1;
+        rd_ptr_reg <= rd_ptr_next_reg;
+        rd_ptr_next_reg <= rd_ptr_next_reg + 1'b1;
     end else if (m_axis_tready) begin
         m_valid_reg <= 1'b0;
+    end
+
+    // empty after this edge: a write leaves a word in the RAM; a read alone empties it when it
+    // takes the last word (the write pointer one ahead of the read pointer)
+    if (write) begin
+        empty_reg <= 1'b0;
+    end else if (read) begin
+        empty_reg <= wr_ptr_reg == rd_ptr_next_reg;
     end
 
     if (rst) begin
         wr_ptr_reg <= {ADDR_WIDTH+1{1'b0}};
         rd_ptr_reg <= {ADDR_WIDTH+1{1'b0}};
+        rd_ptr_next_reg <= (ADDR_WIDTH+1)'(1);
+        empty_reg <= 1'b1;
         m_valid_reg <= 1'b0;
     end
 end
@@ -105,6 +121,9 @@ assign f_words = (ADDR_WIDTH+2)'(f_ram_words) + (ADDR_WIDTH+2)'(m_valid_reg);
 always @(*) begin
     if (!rst) begin
         assert(f_ram_words <= (ADDR_WIDTH+1)'(DEPTH));  // the pointers never overrun
+        // the registered flag and pointer are what they stand for
+        assert(empty_reg == (wr_ptr_reg == rd_ptr_reg));
+        assert(rd_ptr_next_reg == rd_ptr_reg + 1'b1);
     end
 end
 `endif

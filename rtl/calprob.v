@@ -16,7 +16,7 @@
  * in the PE; a_shift (A_SHIFT) must be stable while they are written. mu, rstd
  * and w > 0 reach the PE on the write; A follows A_DELAY = 4 cycles later (its
  * products, shift and rounding each get a register), which is in time: the
- * first point after the write reads A at its stage 10.
+ * first point after the write reads A at its stage 14 (A_STAGE).
  * In K-means mode axis j's squared difference is shifted left by 2 * km_shift[j]
  * (KM_SHIFT: every axis in the finest axis' unit, docs/numerics.md section 5).
  * Parameters may be written only while no point is in the pipeline (the core
@@ -24,10 +24,11 @@
  * ignores.
  * The pipeline advances when its output register is free (backpressure stalls
  * it, nothing is lost). tlast passes through.
- * Latency: 13 cycles (d; products; u and D; the phi look-up and the ROM's output
- * register; two Phi products, each rounded in a stage of its own; A*Phi in two
- * halves and their sum; its shift; g rounded and saturated), from the input
- * transfer to m_axis_tvalid.
+ * Latency: 17 cycles (d; the |d| product, its operands registered first; u and
+ * D; the phi look-up and the ROM's output register; two Phi products, each with
+ * its operands registered and rounded in a stage of its own; A*Phi in two halves,
+ * its operand registered, and their sum; its shift; g rounded and saturated),
+ * from the input transfer to m_axis_tvalid (rtl/calprob_pe.v lists the stages).
  */
 module calprob #
 (
@@ -104,7 +105,9 @@ localparam PHI_AW = 9;
 localparam PHI_BW = 16;
 localparam N_LOOKUP = 3 * K_MAX;
 localparam N_ROM = (N_LOOKUP + 1) / 2;
-localparam STAGES = 13;
+localparam STAGES = 17;
+// the PE stage whose register takes A Phi (rtl/calprob_pe.v): a point reads A on entering it
+localparam A_STAGE = 14;
 
 initial begin
     if (K_MAX < 1) begin
@@ -250,7 +253,7 @@ wire [PHI_BW-1:0] phi_unused = phi_data[2*N_ROM*PHI_BW-1 -: PHI_BW];
 `ifndef FORMAL
 // The header's contracts, checked in simulation (docs/verification.md): parameters are written only
 // while no point is in the pipeline or entering it, A_SHIFT holds while they are written, and a
-// delayed A lands before any point has passed stage 9 (where it is read). Not compiled in a formal
+// delayed A lands before any point has entered stage A_STAGE (where it is read). Not compiled in a formal
 // run (Yosys' read -formal defines FORMAL, not SYNTHESIS): the first and the third are assertions
 // of the core's job there (below), the second is not in any formal run.
 reg contract_wr_reg;
@@ -266,7 +269,7 @@ always @(posedge clk) begin
     if (!rst && contract_a_shift_read && contract_wr_reg && a_shift != contract_a_shift_reg) begin
         $fatal(1, "calprob: contract broken: A_SHIFT changed while the parameters were written (%m)");
     end
-    if (!rst && a_en_reg[3] && valid_reg[STAGES-1:8] != {(STAGES-8){1'b0}}) begin
+    if (!rst && a_en_reg[3] && valid_reg[STAGES-1:A_STAGE-2] != {(STAGES-A_STAGE+2){1'b0}}) begin
         $fatal(1, "calprob: A written after a point passed the stage that reads it (%m)");
     end
 end
@@ -277,7 +280,7 @@ end
 // The header's contracts in the core's formal run (formal/kmem_core.sby; the simulation checks
 // above are not compiled in formal runs), where they follow from the core's contract: no parameter
 // written while a point is in the pipeline or entering it, and a delayed A lands before any point
-// has passed stage 9. CalProb's own job (formal/calprob.sby) leaves the parameter port free, so
+// has entered stage A_STAGE. CalProb's own job (formal/calprob.sby) leaves the parameter port free, so
 // neither holds there.
 reg f_cp_past_valid = 1'b0;
 always @(posedge clk) f_cp_past_valid <= 1'b1;
@@ -287,7 +290,7 @@ always @(*) begin
             assert(valid_reg == {STAGES{1'b0}} && !(s_axis_tvalid && advance));
         end
         if (a_en_reg[3]) begin
-            assert(valid_reg[STAGES-1:8] == {(STAGES-8){1'b0}});
+            assert(valid_reg[STAGES-1:A_STAGE-2] == {(STAGES-A_STAGE+2){1'b0}});
         end
     end
 end
@@ -295,7 +298,7 @@ end
 
 `ifdef FORMAL_CALPROB
 // ---------------------------------------------------------------- formal (formal/calprob.sby)
-// the 13 stages as one chain moved by advance; tlast is the sideband carried unchanged
+// the STAGES stages as one chain moved by advance; tlast is the sideband carried unchanged
 localparam F_STAGES = STAGES;
 localparam F_TAG_W = 1;
 localparam F_PAY_W = K_MAX * BW_V + 1;

@@ -4,7 +4,7 @@
 
 /*
  * One processing element of CalProb (docs/numerics.md sections 3, 4 and 5): the
- * value of one component for one point per clock, in 13 pipeline stages.
+ * value of one component for one point per clock, in 17 pipeline stages.
  *
  * For the point z:
  *   d[j]  = z[j] - (mu[j] << SH_MU)
@@ -19,15 +19,19 @@
  * (K-means), so each axis needs one multiplier for both modes.
  *
  * The phi table is outside the PE (rtl/phi_rom.v, shared by two look-ups):
- * phi_addr is the stage-3 index, clamped to the last entry, which reads 0 like
+ * phi_addr is the stage-4 index, clamped to the last entry, which reads 0 like
  * every index beyond the table (pymodel/core/spec.py checks it); phi_data is the
- * ROM's output register, read with the same enable: stage 5 (stage 4 is the
+ * ROM's output register, read with the same enable: stage 6 (stage 5 is the
  * block RAM's own read register).
- * Stages (registers named <what>_q<stage>): 1 |d| and the product's second operand; 2 prod; 3 u and dist; 4 the ROM read and far;
- * 5 phi (the ROM's output register); 6 phi0 phi1; 7 phi01 rounded; 8 phi01 phi2; 9 Phi rounded;
- * 10 A Phi in two 16-bit halves; 11 their sum g_full; 12 g shifted (rnd_inst); 13 out.
- * Every product has a register on both sides and its rounding a stage of its own (as a DSP's
- * M and P registers would), so no stage holds more than one multiplier or one adder.
+ * Stages (registers named <what>_q<stage>): 1 |d| and the product's second operand; 2 the
+ * product's operands; 3 prod; 4 u and dist; 5 the ROM read and far; 6 phi (the ROM's output
+ * register); 7 the phi operands; 8 phi0 phi1; 9 phi01 rounded; 10 the operands phi01, phi2;
+ * 11 phi01 phi2; 12 Phi rounded; 13 the operand Phi; 14 A Phi in two 16-bit halves; 15 their
+ * sum g_full; 16 g shifted (rnd_inst); 17 out.
+ * Every product reads its operands straight from registers that nothing but a register feeds
+ * (a DSP's input registers: A/B of a DSP48E2, the input registers of an ECP5 MULT18X18D), has
+ * a register after it (M), and its rounding a stage of its own, so no stage holds more than
+ * one multiplier or one adder, and no logic sits between a register and a multiplier.
  * Every stage moves on `advance` (CalProb's pipeline control); the PE has no valid bits of its own.
  * The parameters (mu, rstd, whether w > 0) are written on wr_en, the amplitude
  * A = w rstd0 rstd1 rstd2 formed by CalProb on wr_a_en (a few cycles later).
@@ -85,7 +89,7 @@ module calprob_pe #
     output wire [3*PHI_AW-1:0]     phi_addr,
     input  wire [3*PHI_BW-1:0]     phi_data,
 
-    // stage 9: {L, g} or D
+    // stage 17: {L, g} or D
     output wire [BW_V-1:0]         out
 );
 
@@ -134,32 +138,38 @@ always @(posedge clk) begin
     end
 end
 
-// stage 1: |d| = |z - mu| and the product's second operand (rstd in EM, |d| in K-means)
+// stage 1: |d| = |z - mu| and the product's second operand (rstd in EM, |d| in K-means);
+// stage 2: the same, the product's operand registers
 reg [BW_D-1:0] mag_q1 [0:2];
 reg [BW_MB-1:0] mb_q1 [0:2];
-// stage 2: |d| * rstd (EM) or |d| * |d| (K-means), one multiplier per axis
-reg [BW_M-1:0] prod_q2 [0:2];
-// stage 3: u (EM) and D (K-means)
-reg [BW_UI-1:0] u_q3 [0:2];
-reg [BW_DIST-1:0] dist_q3;
-// stage 5: phi (the ROM's output registers); far and dist wait beside the phi chain
-wire [PHI_BW-1:0] phi_q5 [0:2];
-reg [BW_L-1:0] far_q [4:12];
-reg [BW_DIST-1:0] dist_q [4:12];
-// stages 6-9: phi0 phi1 and phi2; phi01 rounded; phi01 phi2; Phi rounded
-reg [2*PHI_BW-1:0] t_q6;
-reg [PHI_BW-1:0] phi2_q6, phi2_q7;
-reg [PHI_BW-1:0] phi01_q7;
-reg [2*PHI_BW-1:0] big_q8;
-reg [PHI_BW-1:0] big_phi_q9;
-// stage 10: A Phi as two partial products (A's low and high halves); stage 11: their sum;
-// stage 12: its shift (rnd_inst's register); stage 13: the output word
+reg [BW_D-1:0] mag_q2 [0:2];
+reg [BW_MB-1:0] mb_q2 [0:2];
+// stage 3: |d| * rstd (EM) or |d| * |d| (K-means), one multiplier per axis
+reg [BW_M-1:0] prod_q3 [0:2];
+// stage 4: u (EM) and D (K-means)
+reg [BW_UI-1:0] u_q4 [0:2];
+reg [BW_DIST-1:0] dist_q4;
+// stage 6: phi (the ROM's output registers); stage 7: the phi products' operand registers;
+// far and dist wait beside the phi chain
+wire [PHI_BW-1:0] phi_q6 [0:2];
+reg [PHI_BW-1:0] phi_q7 [0:2];
+reg [BW_L-1:0] far_q [5:16];
+reg [BW_DIST-1:0] dist_q [5:16];
+// stages 8-13: phi0 phi1 and phi2; phi01 rounded; the operands phi01, phi2; phi01 phi2;
+// Phi rounded; the operand Phi
+reg [2*PHI_BW-1:0] t_q8;
+reg [PHI_BW-1:0] phi2_q8, phi2_q9, phi2_q10;
+reg [PHI_BW-1:0] phi01_q9, phi01_q10;
+reg [2*PHI_BW-1:0] big_q11;
+reg [PHI_BW-1:0] big_phi_q12, big_phi_q13;
+// stage 14: A Phi as two partial products (A's low and high halves); stage 15: their sum;
+// stage 16: its shift (rnd_inst's register); stage 17: the output word
 localparam BW_AL = BW_A / 2;
 localparam BW_AH = BW_A - BW_AL;
-reg [BW_AL+PHI_BW-1:0] g_lo_q10;
-reg [BW_AH+PHI_BW-1:0] g_hi_q10;
-reg [BW_A+PHI_BW-1:0] g_full_q11;
-reg [BW_V-1:0] out_q13;
+reg [BW_AL+PHI_BW-1:0] g_lo_q14;
+reg [BW_AH+PHI_BW-1:0] g_hi_q14;
+reg [BW_A+PHI_BW-1:0] g_full_q15;
+reg [BW_V-1:0] out_q17;
 
 genvar j;
 generate
@@ -170,25 +180,28 @@ generate
         wire signed [BW_D-1:0] d_pos = BW_D'(zj) - mu_g;
         wire signed [BW_D-1:0] d_neg = mu_g - BW_D'(zj);
         wire [BW_D-1:0] mag = d_pos[BW_D-1] ? BW_D'(d_neg) : BW_D'(d_pos);
-        wire [BW_P-1:0] p2 = prod_q2[j][BW_P-1:0];  // EM: < 2^BW_P
-        wire [BW_P+16:0] u_full = SH_U > 0 ? ({17'd0, p2} + ((BW_P+17)'(1) << (SH_U > 0 ? SH_U - 1 : 0))) >> SH_U
-                                           : {17'd0, p2} << (SH_U < 0 ? -SH_U : 0);
-        wire [BW_UI-1:0] idx_full = u_q3[j] >> SH_LUT;
+        wire [BW_P-1:0] p3 = prod_q3[j][BW_P-1:0];  // EM: < 2^BW_P
+        wire [BW_P+16:0] u_full = SH_U > 0 ? ({17'd0, p3} + ((BW_P+17)'(1) << (SH_U > 0 ? SH_U - 1 : 0))) >> SH_U
+                                           : {17'd0, p3} << (SH_U < 0 ? -SH_U : 0);
+        wire [BW_UI-1:0] idx_full = u_q4[j] >> SH_LUT;
         assign phi_addr[j*PHI_AW +: PHI_AW] = PHI_AW'(idx_full > IDX_LAST ? IDX_LAST : idx_full);
-        assign phi_q5[j] = phi_data[j*PHI_BW +: PHI_BW];
+        assign phi_q6[j] = phi_data[j*PHI_BW +: PHI_BW];
         always @(posedge clk) begin
             if (advance) begin
                 mag_q1[j] <= mag;
                 mb_q1[j] <= alg ? BW_MB'(mag) : BW_MB'(rstd_reg[j]);
-                prod_q2[j] <= BW_M'(mag_q1[j]) * BW_M'(mb_q1[j]);
-                u_q3[j] <= u_full > (BW_P+17)'(U_MAX) ? U_MAX : u_full[BW_UI-1:0];
+                mag_q2[j] <= mag_q1[j];
+                mb_q2[j] <= mb_q1[j];
+                prod_q3[j] <= BW_M'(mag_q2[j]) * BW_M'(mb_q2[j]);
+                u_q4[j] <= u_full > (BW_P+17)'(U_MAX) ? U_MAX : u_full[BW_UI-1:0];
+                phi_q7[j] <= phi_q6[j];
             end
         end
     end
 endgenerate
 
-// g = sat(rnd(A Phi, g_shift), BW_G), its shift registered (stage 12)
-wire [BW_G-1:0] g_q13;
+// g = sat(rnd(A Phi, g_shift), BW_G), its shift registered (stage 16)
+wire [BW_G-1:0] g_q17;
 
 rnd_shift #(
     .IN_WIDTH(BW_A + PHI_BW),
@@ -198,16 +211,16 @@ rnd_shift #(
 rnd_inst (
     .clk(clk),
     .en(advance),
-    .x(g_full_q11),
+    .x(g_full_q15),
     .shift(g_shift),
-    .out(g_q13)
+    .out(g_q17)
 );
 
 localparam [2*PHI_BW-1:0] PHI_HALF = (2*PHI_BW)'(1) << (PHI_BW - 1);
 // K-means: each axis' d^2 in the finest axis' unit (BW_DIST leaves 2 * 3 bits for the scale)
-wire [BW_DIST-1:0] dsq0 = BW_DIST'(prod_q2[0]) << {km_shift[1:0], 1'b0};
-wire [BW_DIST-1:0] dsq1 = BW_DIST'(prod_q2[1]) << {km_shift[3:2], 1'b0};
-wire [BW_DIST-1:0] dsq2 = BW_DIST'(prod_q2[2]) << {km_shift[5:4], 1'b0};
+wire [BW_DIST-1:0] dsq0 = BW_DIST'(prod_q3[0]) << {km_shift[1:0], 1'b0};
+wire [BW_DIST-1:0] dsq1 = BW_DIST'(prod_q3[1]) << {km_shift[3:2], 1'b0};
+wire [BW_DIST-1:0] dsq2 = BW_DIST'(prod_q3[2]) << {km_shift[5:4], 1'b0};
 // the far word: the three clamped indices summed, the L1 distance in units of sigma / 64
 wire [BW_L-1:0] idx_sum = BW_L'(phi_addr[0 +: PHI_AW]) + BW_L'(phi_addr[PHI_AW +: PHI_AW])
                         + BW_L'(phi_addr[2*PHI_AW +: PHI_AW]);
@@ -216,27 +229,30 @@ integer st;
 
 always @(posedge clk) begin
     if (advance) begin
-        dist_q3 <= dsq0 + dsq1 + dsq2;
-        dist_q[4] <= dist_q3;
-        far_q[4] <= live_reg ? idx_sum : L_DEAD;
-        for (st = 5; st <= 12; st = st + 1) begin
+        dist_q4 <= dsq0 + dsq1 + dsq2;
+        dist_q[5] <= dist_q4;
+        far_q[5] <= live_reg ? idx_sum : L_DEAD;
+        for (st = 6; st <= 16; st = st + 1) begin
             dist_q[st] <= dist_q[st-1];
             far_q[st] <= far_q[st-1];
         end
-        t_q6 <= phi_q5[0] * phi_q5[1];
-        phi2_q6 <= phi_q5[2];
-        phi01_q7 <= PHI_BW'((t_q6 + PHI_HALF) >> PHI_BW);
-        phi2_q7 <= phi2_q6;
-        big_q8 <= phi01_q7 * phi2_q7;
-        big_phi_q9 <= PHI_BW'((big_q8 + PHI_HALF) >> PHI_BW);
-        g_lo_q10 <= a_reg[BW_AL-1:0] * big_phi_q9;
-        g_hi_q10 <= a_reg[BW_A-1:BW_AL] * big_phi_q9;
-        g_full_q11 <= ((BW_A+PHI_BW)'(g_hi_q10) << BW_AL) + (BW_A+PHI_BW)'(g_lo_q10);
-        out_q13 <= alg ? BW_V'(dist_q[12]) : BW_V'({far_q[12], g_q13});
+        t_q8 <= phi_q7[0] * phi_q7[1];
+        phi2_q8 <= phi_q7[2];
+        phi01_q9 <= PHI_BW'((t_q8 + PHI_HALF) >> PHI_BW);
+        phi2_q9 <= phi2_q8;
+        phi01_q10 <= phi01_q9;
+        phi2_q10 <= phi2_q9;
+        big_q11 <= phi01_q10 * phi2_q10;
+        big_phi_q12 <= PHI_BW'((big_q11 + PHI_HALF) >> PHI_BW);
+        big_phi_q13 <= big_phi_q12;
+        g_lo_q14 <= a_reg[BW_AL-1:0] * big_phi_q13;
+        g_hi_q14 <= a_reg[BW_A-1:BW_AL] * big_phi_q13;
+        g_full_q15 <= ((BW_A+PHI_BW)'(g_hi_q14) << BW_AL) + (BW_A+PHI_BW)'(g_lo_q14);
+        out_q17 <= alg ? BW_V'(dist_q[16]) : BW_V'({far_q[16], g_q17});
     end
 end
 
-assign out = out_q13;
+assign out = out_q17;
 
 endmodule
 

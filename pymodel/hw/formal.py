@@ -44,6 +44,8 @@ MUTATIONS = [
     ("fifo output dropped while stalled", "axis_fifo.sby", "axis_fifo.v",
      "    end else if (m_axis_tready) begin\n        m_valid_reg <= 1'b0;",
      "    end else begin\n        m_valid_reg <= 1'b0;", False),
+    ("fifo empty flag kept after its last word is read", "axis_fifo.sby", "axis_fifo.v",
+     "        empty_reg <= wr_ptr_reg == rd_ptr_next_reg;", "        empty_reg <= 1'b0;", True),
     ("register slice never parks a word", "axis_register.sby", "axis_register.v",
      "            store_input_to_temp = 1'b1;", "            store_input_to_temp = 1'b0;", True),
     ("refused writes accepted", "kmem_regs.sby", "kmem_regs.v",
