@@ -10,7 +10,11 @@
  *   e    = position of the leading one of s
  *   s_t  = s normalised to [2^15, 2^16)  (s >> (e - 15), or s << (15 - e))
  *   q    = floor((2^31 - 1) / s_t)       in [2^15, 2^16 - 1]
- *   zero = (s == 0); then e = 0 and q = 0
+ *   zero = (s == 0); then e = 0 and q = 2^16 - 1 (s_t = 0: every division
+ *          stage's compare succeeds). q means nothing there and is not forced:
+ *          a consumer reads zero (AllocateResp does; its g are all 0 then), and
+ *          q comes straight from the last stage's register, which a multiplier's
+ *          input register can take (a forced 0 is a synchronous reset to synthesis)
  * Output tdata = {2'b0, zero, e[4:0], q[15:0]}; tuser and tlast pass through unchanged.
  *
  * q is computed by a 16-stage restoring division: the partial remainder starts
@@ -179,7 +183,7 @@ wire [E_WIDTH-1:0]   out_e = row_out[ROW_WIDTH-3 -: E_WIDTH];
 wire [Q_WIDTH-1:0]   out_q = row_out[SIDE_WIDTH +: Q_WIDTH];
 
 assign m_axis_tvalid = `ROW_VALID(row_out);
-assign m_axis_tdata = {2'b00, out_zero, out_e, out_zero ? {Q_WIDTH{1'b0}} : out_q};
+assign m_axis_tdata = {2'b00, out_zero, out_e, out_q};
 assign m_axis_tuser = row_out[USER_WIDTH-1:0];
 assign m_axis_tlast = row_out[USER_WIDTH];
 

@@ -179,13 +179,14 @@ def _lut_padded(name: str) -> np.ndarray:
 # ------------------------------------------------------------------ AllocateResp
 def reciprocal(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The reciprocal unit: e = leading-one position of s, q = floor((2^31 - 1) / s_t) with
-    s_t = s normalised to [2^15, 2^16); and the s = 0 mask (e = 0, q = 0 there)."""
+    s_t = s normalised to [2^15, 2^16); and the s = 0 mask (e = 0 and q = 2^16 - 1 there, the
+    divider's result for s_t = 0: it means nothing and no consumer reads it, rtl/recip_unit.v)."""
     s = np.asarray(s, np.int64)
     zero = s == 0
     ss = np.where(zero, 1, s)
     e = np.frexp(ss.astype(np.float64))[1].astype(np.int64) - 1  # exact: s < 2^53
     st = np.where(e >= 15, ss >> np.maximum(e - 15, 0), ss << np.maximum(15 - e, 0))
-    q = np.where(zero, 0, RECIP_NUM // st)  # [2^15, 2^16 - 1]
+    q = np.where(zero, (1 << 16) - 1, RECIP_NUM // st)  # [2^15, 2^16 - 1]
     return np.where(zero, 0, e), q, zero
 
 
