@@ -287,9 +287,9 @@ endgenerate
 
 always @(posedge clk) begin
     if (out_free) begin
-        // r_shift = 16 + e - BW_R >= 16 - BW_R >= 0
         g_q1 <= rq_g;
         q_q1 <= rq_q;
+        // r_shift = 16 + e - BW_R >= 16 - BW_R >= 0
         r_shift_q1 <= 6'd16 + {1'b0, rq_e} - 6'(BW_R);
         r_shift_q2 <= r_shift_q1;
         {zero_q1, live_q1, ix_q1, last_q1} <= {rq_zero, rq_live, rq_ix, rq_last};
