@@ -19,7 +19,10 @@
 //      other six words and word 7 of every record zero;
 //   J6 the accumulators are cleared (last word taken) only with no point in the accumulation
 //      pipeline (the header's clear contract, a simulation $fatal elsewhere), and the first word
-//      is presented only once it has drained.
+//      is presented only once it has drained;
+//   J7 the readout's registered decode (rec0_reg, trailer_reg, left_reg, fsel_reg, tsel_reg,
+//      done_reg) equals the decode of idx_reg, the index of the next word, throughout the readout
+//      (an invariant the induction needs, and the reason the words can be checked through idx_reg).
 // Covers: a whole block out with a stall on the output; a block of k_active < K_MAX records; a
 // trailer counting three points, one dropped; a point taken in the cycle after the last word.
 
@@ -79,7 +82,8 @@ always @(*) begin
     end
 end
 
-// the index of the word in the output register, and the trailer's first
+// the block's last word, the index of the word in the output register, and the trailer's first
+wire [IW-1:0] last_idx = {1'b0, k_active, 3'b111};  // (k_active + 1) * 8 - 1
 wire [IW-1:0] f_out_idx = idx_reg - 1'b1;
 wire [IW-1:0] f_trailer = {1'b0, k_active, 3'b000};
 
@@ -108,6 +112,14 @@ always @(*) begin
             assert(idx_reg == f_words + IW'(m_valid_reg));
             assert(idx_reg <= last_idx + 1'b1);
             assert(idx_reg != last_idx + 1'b1 || m_valid_reg);
+            assert(done_reg == (idx_reg > last_idx));                           // J7
+            if (!done_reg) begin
+                assert(rec0_reg == (rec == {KW{1'b0}}));
+                assert(trailer_reg == (rec == k_active));
+                assert(left_reg == k_active - rec);
+                assert(fsel_reg == (rec != k_active && field != 3'd7 ? 7'd1 << field : 7'd0));
+                assert(tsel_reg == (rec == k_active && field < 3'd2 ? 2'd1 << field : 2'd0));
+            end
         end else begin
             assert(f_words == {IW{1'b0}});
         end
@@ -122,7 +134,7 @@ always @(*) begin
             end
         end
         if (finish || emit) begin
-            assert(pipe_reg == 4'd0);                                            // J6
+            assert(pipe_reg == 5'd0);                                            // J6
         end
     end
 end

@@ -7,10 +7,9 @@
 // Assumed (what the sequencer's proof shows kmem_top does: C1 and S7 of formal/kmem_top_props.vh):
 // reset in the first cycle, free after; from the first point of a pass taken to its last
 // statistics word taken 1 <= k_active <= K_MAX, the settings hold and no parameter is written; no
-// parameter written in a cycle a point is offered (the K records come before the first point); no
-// point is offered from the pass's tlast point taken to its last statistics word taken (the
-// sequencer offers exactly N points a pass, then waits for the block). Points and parameters
-// otherwise free, the sink free.
+// parameter written in a cycle a point is offered (the K records come before the first point).
+// Points and parameters otherwise free (points may be offered while the block goes out), the sink
+// free.
 // Asserted:
 //   K1 after a reset cycle m_axis_tvalid is low; m_axis_tvalid, once high, stays high with
 //      tdata/tlast stable until the transfer;
@@ -20,11 +19,13 @@
 //      its input handshakes): no point lost or duplicated on the way through CalProb, the point
 //      FIFO, AllocateResp and CollectStat, and none left behind for the next pass;
 //   K5 one point per clock: outside the block phase the core never refuses a point (s_axis_tready
-//      high), whatever the sink does (the sink can only stall the block, and no point is offered
-//      then);
+//      high), whatever the sink does (the sink can only stall the block); in the block phase it
+//      takes none (the next pass's points wait for the block);
 //   K6 CalProb's header contracts (asserted in rtl/calprob.v under this job's define): no
 //      parameter written while a point is in CalProb's pipeline or entering it, and each delayed
-//      A written before any point has passed the stage that reads it.
+//      A written before any point has passed the stage that reads it;
+//   K7 the free-running pipeline's premise (rtl/kmem_core.v header): CollectStat can take every
+//      responsibility word in the cycle AllocateResp presents it.
 // Covers: a whole pass of two points, its block out with a stall on the output; a point taken in
 // the cycle after the block's last word; a point taken in the cycle after a parameter write (the
 // case K6's A rule is about).
@@ -75,7 +76,7 @@ always @(*) begin
         assume(f_settings == f_settings_reg);
         assume(!param_wr_en);
     end
-    if (f_out_phase || param_wr_en) begin
+    if (param_wr_en) begin
         assume(!s_axis_tvalid);
     end
 end
@@ -96,6 +97,8 @@ always @(*) begin
     if (f_past_valid && !rst) begin
         assert(f_out_phase || !m_axis_tvalid);                                   // K2
         assert(f_out_phase || s_axis_tready);                                    // K5
+        assert(!f_out_phase || !s_axis_tready);
+        assert(!ar_valid || cs_r_ready);                                         // K7
         if (m_axis_tvalid) begin
             assert(f_words <= f_last_word);                                      // K3
             assert(m_axis_tlast == (f_words == f_last_word));

@@ -14,7 +14,11 @@
  * only the top bit differs. The empty flag is a register of its own (kept equal
  * to the pointers' comparison; the formal job asserts it), so the RAM's read
  * enable is one gate from registers: in a block RAM it is the port's clock
- * enable, at the end of a long route.
+ * enable, at the end of a long route. A read and a write never address the
+ * same word in one cycle (a read needs a word there, a write a free one; the
+ * formal job asserts it), so the RAM carries no_rw_check: synthesis need not
+ * add the bypass that models a collision, which would put a multiplexer after
+ * the block RAM's output and keep its output register from being used.
  */
 module axis_fifo #
 (
@@ -59,7 +63,7 @@ initial begin
     end
 end
 
-reg [WORD_WIDTH-1:0] mem [0:DEPTH-1];
+(* no_rw_check *) reg [WORD_WIDTH-1:0] mem [0:DEPTH-1];
 
 reg [ADDR_WIDTH:0] wr_ptr_reg;
 reg [ADDR_WIDTH:0] rd_ptr_reg;
@@ -124,6 +128,8 @@ always @(*) begin
         // the registered flag and pointer are what they stand for
         assert(empty_reg == (wr_ptr_reg == rd_ptr_reg));
         assert(rd_ptr_next_reg == rd_ptr_reg + 1'b1);
+        // no read-write collision (the RAM's no_rw_check)
+        assert(!(read && write && rd_ptr_reg[ADDR_WIDTH-1:0] == wr_ptr_reg[ADDR_WIDTH-1:0]));
     end
 end
 `endif

@@ -24,8 +24,8 @@
  * ROM's output register, read with the same enable: stage 6 (stage 5 is the
  * block RAM's own read register).
  * Stages (registers named <what>_q<stage>): 1 |d| and the product's second operand; 2 the
- * product's operands; 3 prod; 4 u and dist; 5 the ROM read and far; 6 phi (the ROM's output
- * register); 7 the phi operands; 8 phi0 phi1; 9 phi01 rounded; 10 the operands phi01, phi2;
+ * product's operands; 3 prod; 4 u and the three axes' d^2 scaled; 5 the ROM read, far and the
+ * first two d^2 summed; 6 phi (the ROM's output register) and dist; 7 the phi operands; 8 phi0 phi1; 9 phi01 rounded; 10 the operands phi01, phi2;
  * 11 phi01 phi2; 12 Phi rounded; 13 the operand Phi; 14 A Phi in two 16-bit halves; 15 their
  * sum g_full; 16 g shifted (rnd_inst); 17 out.
  * Every product reads its operands straight from registers that nothing but a register feeds
@@ -146,15 +146,17 @@ reg [BW_D-1:0] mag_q2 [0:2];
 reg [BW_MB-1:0] mb_q2 [0:2];
 // stage 3: |d| * rstd (EM) or |d| * |d| (K-means), one multiplier per axis
 reg [BW_M-1:0] prod_q3 [0:2];
-// stage 4: u (EM) and D (K-means)
+// stage 4: u (EM) and each axis' d^2 scaled (K-means); stage 5: the first two summed, the third
+// beside them; stage 6: D (one adder a stage)
 reg [BW_UI-1:0] u_q4 [0:2];
-reg [BW_DIST-1:0] dist_q4;
+reg [BW_DIST-1:0] dsq_q4 [0:2];
+reg [BW_DIST-1:0] dsq01_q5, dsq2_q5;
 // stage 6: phi (the ROM's output registers); stage 7: the phi products' operand registers;
 // far and dist wait beside the phi chain
 wire [PHI_BW-1:0] phi_q6 [0:2];
 reg [PHI_BW-1:0] phi_q7 [0:2];
 reg [BW_L-1:0] far_q [5:16];
-reg [BW_DIST-1:0] dist_q [5:16];
+reg [BW_DIST-1:0] dist_q [6:16];
 // stages 8-13: phi0 phi1 and phi2; phi01 rounded; the operands phi01, phi2; phi01 phi2;
 // Phi rounded; the operand Phi
 reg [2*PHI_BW-1:0] t_q8;
@@ -229,12 +231,18 @@ integer st;
 
 always @(posedge clk) begin
     if (advance) begin
-        dist_q4 <= dsq0 + dsq1 + dsq2;
-        dist_q[5] <= dist_q4;
+        dsq_q4[0] <= dsq0;
+        dsq_q4[1] <= dsq1;
+        dsq_q4[2] <= dsq2;
+        dsq01_q5 <= dsq_q4[0] + dsq_q4[1];
+        dsq2_q5 <= dsq_q4[2];
+        dist_q[6] <= dsq01_q5 + dsq2_q5;
         far_q[5] <= live_reg ? idx_sum : L_DEAD;
         for (st = 6; st <= 16; st = st + 1) begin
-            dist_q[st] <= dist_q[st-1];
             far_q[st] <= far_q[st-1];
+        end
+        for (st = 7; st <= 16; st = st + 1) begin
+            dist_q[st] <= dist_q[st-1];
         end
         t_q8 <= phi_q7[0] * phi_q7[1];
         phi2_q8 <= phi_q7[2];

@@ -14,9 +14,9 @@
  * (one collect_stat_acc per component, gen_acc[k]). The same in K-means and
  * EM mode (K-means sends one-hot r = 2^BW_R - 1).
  * One point per clock when both streams are valid and the output is idle.
- * The accumulation is a five-stage pipeline (z and r registered twice; z^2;
- * the products; the adders): a point is in the accumulators four edges after
- * the edge that took it.
+ * The accumulation is a six-stage pipeline (z and r registered twice; z^2;
+ * the products' operands; the products; the adders): a point is in the
+ * accumulators five edges after the edge that took it.
  *
  * After the point with tlast, the statistics block is streamed out as 64-bit
  * words in DDR order: for k < k_active the record eta, rho_x, rho_y, rho_z,
@@ -27,8 +27,8 @@
  * accumulation at once, come straight from component 0. The accumulators are
  * cleared when the last word is taken (and by rst), so the next pass starts at
  * zero; no point is accepted during the readout.
- * Latency: the first statistics word is presented 6 clock edges after the edge
- * that accepted the tlast point (four for the accumulation pipeline to drain,
+ * Latency: the first statistics word is presented 7 clock edges after the edge
+ * that accepted the tlast point (five for the accumulation pipeline to drain,
  * one to see it empty, one to load the output register); the readout then takes
  * (k_active + 1) * 8 cycles without stalls.
  */
@@ -107,18 +107,19 @@ wire take = !readout_reg && s_r_axis_tvalid && s_z_axis_tvalid;
 assign s_r_axis_tready = !readout_reg && s_z_axis_tvalid;
 assign s_z_axis_tready = !readout_reg && s_r_axis_tvalid;
 
-wire [IW-1:0] last_idx = {1'b0, k_active, 3'b111};  // (k_active + 1) * 8 - 1
 wire out_free = !m_valid_reg || m_axis_tready;
-reg [3:0] pipe_reg;  // a point is in accumulation stage 1, 2, 3, 4 (bit 0 first; 5: the accumulators)
-wire emit = readout_reg && pipe_reg == 4'd0 && out_free && (idx_reg <= last_idx);
+reg [4:0] pipe_reg;  // a point is in accumulation stage 1 to 5 (bit 0 first; 6: the accumulators)
+reg done_reg;        // the block's last word emitted (idx_reg past (k_active + 1) * 8 - 1)
+wire emit = readout_reg && pipe_reg == 5'd0 && out_free && !done_reg;
 wire finish = m_valid_reg && m_axis_tready && m_last_reg;
 
 // ---------------------------------------------------------------- accumulators
-// stages 1 to 3, once for all components: the point's coordinates twice (a register straight after
-// the point FIFO's block RAM, which can be its output register, then one the tools can place by the
-// multipliers), then their squares
-reg [3*BW_Z-1:0] z1_reg, z2_reg, z3_reg;
-reg [6*BW_Z-1:0] zsq3_reg;
+// stages 1 to 4, once for all components: the point's coordinates twice (a register straight after
+// the point FIFO's block RAM, which can be its output register, then the squares' operands), then
+// their squares (the product's register), then the coordinates and squares again, the operands of
+// every component's products (a register fed by a register: a multiplier's input registers)
+reg [3*BW_Z-1:0] z1_reg, z2_reg, z3_reg, z4_reg;
+reg [6*BW_Z-1:0] zsq3_reg, zsq4_reg;
 
 genvar j, k;
 generate
@@ -136,9 +137,11 @@ always @(posedge clk) begin
     z1_reg <= s_z_axis_tdata;
     z2_reg <= z1_reg;
     z3_reg <= z2_reg;
-    pipe_reg <= {pipe_reg[2:0], take};
+    z4_reg <= z3_reg;
+    zsq4_reg <= zsq3_reg;
+    pipe_reg <= {pipe_reg[3:0], take};
     if (rst) begin
-        pipe_reg <= 4'd0;
+        pipe_reg <= 5'd0;
     end
 end
 
@@ -161,8 +164,8 @@ generate
             .en(take && k < k_active),
             .clear(finish || rst),
             .r(s_r_axis_tdata[k*BW_R +: BW_R]),
-            .z3(z3_reg),
-            .zsq3(zsq3_reg),
+            .z4(z4_reg),
+            .zsq4(zsq4_reg),
             .rec(rec_bits[k])
         );
     end
@@ -193,6 +196,15 @@ localparam KHI = KIW - KLO;      // and of the second (0 when K_MAX <= 2)
 wire [KW-1:0] rec = idx_reg[IW-2:3];
 wire [2:0] field = idx_reg[2:0];
 reg [KIW-1:0] sel_rec_reg;  // KIW bits: at the trailer it may alias a record (see above)
+// The word at idx_reg, decoded in registers that move with it (formal/collect_stat_props.vh J7
+// asserts them equal to the decode of idx_reg), so that a word is one AND-OR of its fields away
+// from the output register: rec0_reg rec = 0; trailer_reg rec = k_active; fsel_reg one-hot
+// field 0 to 6 of a component record, tsel_reg field 0 or 1 of the trailer; left_reg the
+// records after rec before the trailer (k_active - rec).
+reg rec0_reg, trailer_reg;
+reg [6:0] fsel_reg;
+reg [1:0] tsel_reg;
+reg [KW-1:0] left_reg;
 wire [KIW-1:0] rec_i = sel_rec_reg;
 
 // level lv pairs the candidates 2q and 2q + 1 (which differ in bit lv of the select), in place;
@@ -231,28 +243,22 @@ always @(posedge clk) begin
     end
 end
 
-wire [REC_BITS-1:0] sel = rec == {KW{1'b0}} ? rec_bits[0] : sel_reg;
+wire [REC_BITS-1:0] sel = rec0_reg ? rec_bits[0] : sel_reg;
 
+// the word: at most one select is set (none for word 7 of a record and words 2 to 7 of the trailer)
 reg [63:0] word;
 
 always @* begin
-    case (field)
-        3'd0: word = {{(64-ACC_ETA){1'b0}}, sel[0 +: ACC_ETA]};
-        3'd1: word = {{(64-ACC_RHO){sel[ACC_ETA+ACC_RHO-1]}}, sel[ACC_ETA +: ACC_RHO]};
-        3'd2: word = {{(64-ACC_RHO){sel[ACC_ETA+2*ACC_RHO-1]}}, sel[ACC_ETA+ACC_RHO +: ACC_RHO]};
-        3'd3: word = {{(64-ACC_RHO){sel[ACC_ETA+3*ACC_RHO-1]}}, sel[ACC_ETA+2*ACC_RHO +: ACC_RHO]};
-        3'd4: word = {{(64-ACC_TAU){1'b0}}, sel[ACC_ETA+3*ACC_RHO +: ACC_TAU]};
-        3'd5: word = {{(64-ACC_TAU){1'b0}}, sel[ACC_ETA+3*ACC_RHO+ACC_TAU +: ACC_TAU]};
-        3'd6: word = {{(64-ACC_TAU){1'b0}}, sel[ACC_ETA+3*ACC_RHO+2*ACC_TAU +: ACC_TAU]};
-        default: word = 64'd0;
-    endcase
-    if (rec == k_active) begin
-        case (field)
-            3'd0: word = {{(64-CNT_WIDTH){1'b0}}, dropped_reg};
-            3'd1: word = {{(64-CNT_WIDTH){1'b0}}, points_reg};
-            default: word = 64'd0;
-        endcase
-    end
+    word = 64'd0;
+    if (fsel_reg[0]) word = word | {{(64-ACC_ETA){1'b0}}, sel[0 +: ACC_ETA]};
+    if (fsel_reg[1]) word = word | {{(64-ACC_RHO){sel[ACC_ETA+ACC_RHO-1]}}, sel[ACC_ETA +: ACC_RHO]};
+    if (fsel_reg[2]) word = word | {{(64-ACC_RHO){sel[ACC_ETA+2*ACC_RHO-1]}}, sel[ACC_ETA+ACC_RHO +: ACC_RHO]};
+    if (fsel_reg[3]) word = word | {{(64-ACC_RHO){sel[ACC_ETA+3*ACC_RHO-1]}}, sel[ACC_ETA+2*ACC_RHO +: ACC_RHO]};
+    if (fsel_reg[4]) word = word | {{(64-ACC_TAU){1'b0}}, sel[ACC_ETA+3*ACC_RHO +: ACC_TAU]};
+    if (fsel_reg[5]) word = word | {{(64-ACC_TAU){1'b0}}, sel[ACC_ETA+3*ACC_RHO+ACC_TAU +: ACC_TAU]};
+    if (fsel_reg[6]) word = word | {{(64-ACC_TAU){1'b0}}, sel[ACC_ETA+3*ACC_RHO+2*ACC_TAU +: ACC_TAU]};
+    if (tsel_reg[0]) word = word | {{(64-CNT_WIDTH){1'b0}}, dropped_reg};
+    if (tsel_reg[1]) word = word | {{(64-CNT_WIDTH){1'b0}}, points_reg};
 end
 
 assign m_axis_tdata = m_data_reg;
@@ -267,16 +273,36 @@ always @(posedge clk) begin
             readout_reg <= 1'b1;
             idx_reg <= {IW{1'b0}};
             sel_rec_reg <= {KIW{1'b0}};
+            done_reg <= 1'b0;
+            rec0_reg <= 1'b1;
+            trailer_reg <= k_active == {KW{1'b0}};
+            fsel_reg <= k_active == {KW{1'b0}} ? 7'd0 : 7'd1;
+            tsel_reg <= k_active == {KW{1'b0}} ? 2'b01 : 2'b00;
+            left_reg <= k_active;
         end
     end
 
     if (emit) begin
         m_data_reg <= word;
-        m_last_reg <= idx_reg == last_idx;
+        m_last_reg <= trailer_reg && field == 3'd7;
         m_valid_reg <= 1'b1;
         idx_reg <= idx_reg + 1'b1;
         if (field == 3'd5) begin
             sel_rec_reg <= KIW'(rec + 1'b1);
+        end
+        fsel_reg <= {fsel_reg[5:0], 1'b0};
+        tsel_reg <= {tsel_reg[0], 1'b0};
+        if (field == 3'd7) begin
+            if (trailer_reg) begin
+                done_reg <= 1'b1;
+            end else begin
+                // the next record: a component's, or the trailer after the last
+                rec0_reg <= 1'b0;
+                left_reg <= left_reg - 1'b1;
+                trailer_reg <= left_reg == KW'(1);
+                fsel_reg <= left_reg == KW'(1) ? 7'd0 : 7'd1;
+                tsel_reg <= left_reg == KW'(1) ? 2'b01 : 2'b00;
+            end
         end
     end else if (m_axis_tready) begin
         m_valid_reg <= 1'b0;
@@ -290,6 +316,7 @@ always @(posedge clk) begin
 
     if (rst) begin
         readout_reg <= 1'b0;
+        done_reg <= 1'b0;
         idx_reg <= {IW{1'b0}};
         sel_rec_reg <= {KIW{1'b0}};
         m_valid_reg <= 1'b0;
@@ -306,7 +333,7 @@ end
 // In a formal run (read -formal defines FORMAL) the same rule is J6 of formal/collect_stat_props.vh.
 `ifndef FORMAL
 always @(posedge clk) begin
-    if (!rst && finish && pipe_reg != 4'd0) begin
+    if (!rst && finish && pipe_reg != 5'd0) begin
         $fatal(1, "collect_stat: contract broken: the accumulators cleared with a point in the pipeline (%m)");
     end
 end

@@ -4,15 +4,16 @@
 
 /*
  * The accumulators of one component in CollectStat (docs/numerics.md
- * section 6), a five-stage pipeline: a point taken on an edge with en high
- * (r with it, z and zsq three edges later) is in the accumulators four edges
+ * section 6), a six-stage pipeline: a point taken on an edge with en high
+ * (r with it, z and zsq four edges later) is in the accumulators five edges
  * after that:
  *   eta    += r
  *   rho[j] += r * z[j]
  *   tau[j] += (r * zsq[j]) >> SH_TAU      (zsq[j] = z[j]^2, formed once in CollectStat)
- * Stages 1 to 3 hold r (while CollectStat registers z and forms z^2), stage 4
- * the products (each multiplier has a register on both sides), stage 5 the
- * adders. All of it is cleared on an edge with clear
+ * Stages 1 to 4 hold r (while CollectStat registers z, forms z^2 and registers
+ * both again: stage 4 is the products' operands, registers fed by registers),
+ * stage 5 the products (each multiplier has a register on both sides), stage 6
+ * the adders. All of it is cleared on an edge with clear
  * high (clear wins); clear must not come while a point is in the pipeline.
  * rec holds the accumulators packed without padding, {tau_z, tau_y, tau_x,
  * rho_z, rho_y, rho_x, eta} (REC_BITS = ACC_ETA + 3 ACC_RHO + 3 ACC_TAU bits),
@@ -37,9 +38,9 @@ module collect_stat_acc #
 
     // stage 0: the point is taken (r with it)
     input  wire [BW_R-1:0]      r,
-    // stage 3: its coordinates and their squares, three edges after en
-    input  wire [3*BW_Z-1:0]    z3,
-    input  wire [6*BW_Z-1:0]    zsq3,
+    // stage 4: its coordinates and their squares, four edges after en
+    input  wire [3*BW_Z-1:0]    z4,
+    input  wire [6*BW_Z-1:0]    zsq4,
 
     output wire [REC_BITS-1:0]  rec
 );
@@ -47,11 +48,11 @@ module collect_stat_acc #
 localparam P_RHO = BW_R + BW_Z + 1;  // signed r * z
 localparam P_TAU = BW_R + 2 * BW_Z;  // unsigned r * z^2
 
-// r and en through stages 1-3 (index 0 is stage 1), then beside the products (stage 4)
-reg [3:0] en_reg;
-reg [BW_R-1:0] r_reg [0:3];
-reg signed [P_RHO-1:0] rz4_reg [0:2];
-reg [P_TAU-1:0] rzz4_reg [0:2];
+// r and en through stages 1-4 (index 0 is stage 1), then beside the products (stage 5)
+reg [4:0] en_reg;
+reg [BW_R-1:0] r_reg [0:4];
+reg signed [P_RHO-1:0] rz5_reg [0:2];
+reg [P_TAU-1:0] rzz5_reg [0:2];
 
 reg [ACC_ETA-1:0] eta_reg;
 reg signed [ACC_RHO-1:0] rho_reg [0:2];
@@ -60,16 +61,16 @@ reg [ACC_TAU-1:0] tau_reg [0:2];
 integer st;
 
 always @(posedge clk) begin
-    en_reg <= {en_reg[2:0], en};
+    en_reg <= {en_reg[3:0], en};
     r_reg[0] <= r;
-    for (st = 1; st < 4; st = st + 1) begin
+    for (st = 1; st < 5; st = st + 1) begin
         r_reg[st] <= r_reg[st-1];
     end
-    if (en_reg[3]) begin
-        eta_reg <= eta_reg + ACC_ETA'(r_reg[3]);
+    if (en_reg[4]) begin
+        eta_reg <= eta_reg + ACC_ETA'(r_reg[4]);
     end
     if (clear) begin
-        en_reg <= 4'd0;
+        en_reg <= 5'd0;
         eta_reg <= {ACC_ETA{1'b0}};
     end
 end
@@ -77,16 +78,16 @@ end
 genvar j;
 generate
     for (j = 0; j < 3; j = j + 1) begin : gen_dim
-        wire signed [BW_Z-1:0] zj = z3[j*BW_Z +: BW_Z];
-        wire signed [P_RHO-1:0] rz = $signed({1'b0, r_reg[2]}) * zj;
-        wire [P_TAU-1:0] rzz = (P_TAU'(r_reg[2]) * P_TAU'(zsq3[j*2*BW_Z +: 2*BW_Z])) >> SH_TAU;
+        wire signed [BW_Z-1:0] zj = z4[j*BW_Z +: BW_Z];
+        wire signed [P_RHO-1:0] rz = $signed({1'b0, r_reg[3]}) * zj;
+        wire [P_TAU-1:0] rzz = (P_TAU'(r_reg[3]) * P_TAU'(zsq4[j*2*BW_Z +: 2*BW_Z])) >> SH_TAU;
 
         always @(posedge clk) begin
-            rz4_reg[j] <= rz;
-            rzz4_reg[j] <= rzz;
-            if (en_reg[3]) begin
-                rho_reg[j] <= rho_reg[j] + ACC_RHO'(rz4_reg[j]);
-                tau_reg[j] <= tau_reg[j] + ACC_TAU'(rzz4_reg[j]);
+            rz5_reg[j] <= rz;
+            rzz5_reg[j] <= rzz;
+            if (en_reg[4]) begin
+                rho_reg[j] <= rho_reg[j] + ACC_RHO'(rz5_reg[j]);
+                tau_reg[j] <= tau_reg[j] + ACC_TAU'(rzz5_reg[j]);
             end
             if (clear) begin
                 rho_reg[j] <= {ACC_RHO{1'b0}};

@@ -14,9 +14,23 @@
  * and km_shift (KM_SHIFT). The settings
  * and the parameters must not change while a pass is in flight.
  * Throughput: one point per clock. A pass of N points with no stalls ends
- * (last statistics word taken) N - 1 + LATENCY + 6 + (k_active + 1) * 8 cycles
+ * (last statistics word taken) N - 1 + LATENCY + 7 + (k_active + 1) * 8 cycles
  * after its first point is accepted, LATENCY = 17 + clog2(K_MAX) + 23 (CalProb +
- * AllocateResp), the 6 being CollectStat's accumulation drain and readout start.
+ * AllocateResp), the 7 being CollectStat's accumulation drain and readout start.
+ *
+ * CalProb and AllocateResp run free: the core ties AllocateResp's m_axis_tready
+ * high, so that their pipeline enables are constant and synthesis removes them
+ * (no enable net fanning out to every pipeline register and multiplier of the
+ * K_MAX components; docs/synthesis.md, timing). That is sound because
+ * CollectStat can always take the responsibility word that comes out: (a) its
+ * point is already in the point FIFO (it entered with the point, and the FIFO
+ * holds the LATENCY + 4 points in flight), and (b) CollectStat is never in its
+ * readout then, because the core refuses points from the tlast point taken to
+ * the last statistics word taken (tail_reg), so only the pass's own points are
+ * in flight while its block goes out. The modules keep their backpressure for
+ * other uses (their testbenches stall them); here it cannot occur, which the
+ * simulation check below and formal/kmem_core_props.vh (K7) assert. Only the
+ * statistics block can be stalled, by m_axis_tready.
  */
 module kmem_core #
 (
@@ -85,7 +99,20 @@ localparam FIFO_DEPTH = 1 << $clog2(LATENCY + 4);
 
 // ---------------------------------------------------------------- fork: CalProb and the point FIFO
 wire cp_ready, pf_ready;
-assign s_axis_tready = cp_ready && pf_ready;
+reg tail_reg;  // the pass's tlast point taken, its last statistics word not yet: no point taken
+assign s_axis_tready = cp_ready && pf_ready && !tail_reg;
+
+always @(posedge clk) begin
+    if (s_axis_tvalid && s_axis_tready && s_axis_tlast) begin
+        tail_reg <= 1'b1;
+    end
+    if (m_axis_tvalid && m_axis_tready && m_axis_tlast) begin
+        tail_reg <= 1'b0;
+    end
+    if (rst) begin
+        tail_reg <= 1'b0;
+    end
+end
 
 wire [K_MAX*BW_V-1:0] cp_data;
 wire cp_last, cp_valid, ar_ready;
@@ -98,7 +125,7 @@ calprob #(
     .param_wr_en(param_wr_en), .param_wr_k(param_wr_k), .param_wr_mu(param_wr_mu),
     .param_wr_rstd(param_wr_rstd), .param_wr_w(param_wr_w),
     .s_axis_tdata(s_axis_tdata), .s_axis_tlast(s_axis_tlast),
-    .s_axis_tvalid(s_axis_tvalid && pf_ready), .s_axis_tready(cp_ready),
+    .s_axis_tvalid(s_axis_tvalid && pf_ready && !tail_reg), .s_axis_tready(cp_ready),
     .m_axis_tdata(cp_data), .m_axis_tlast(cp_last), .m_axis_tvalid(cp_valid), .m_axis_tready(ar_ready)
 );
 
@@ -110,7 +137,7 @@ axis_fifo #(
 ) point_fifo_inst (
     .clk(clk), .rst(rst),
     .s_axis_tdata(s_axis_tdata), .s_axis_tlast(s_axis_tlast),
-    .s_axis_tvalid(s_axis_tvalid && cp_ready), .s_axis_tready(pf_ready),
+    .s_axis_tvalid(s_axis_tvalid && cp_ready && !tail_reg), .s_axis_tready(pf_ready),
     .m_axis_tdata(pf_data), .m_axis_tlast(pf_last_unused), .m_axis_tvalid(pf_valid), .m_axis_tready(cs_z_ready)
 );
 
@@ -124,7 +151,7 @@ allocate_resp #(
     .clk(clk), .rst(rst), .alg(alg), .k_active(k_active),
     .s_axis_tdata(cp_data), .s_axis_tlast(cp_last), .s_axis_tvalid(cp_valid), .s_axis_tready(ar_ready),
     .m_axis_tdata(ar_data), .m_axis_tuser(ar_drop), .m_axis_tlast(ar_last), .m_axis_tvalid(ar_valid),
-    .m_axis_tready(cs_r_ready)
+    .m_axis_tready(1'b1)  // CollectStat always takes it (header): the pipeline runs free
 );
 
 // ---------------------------------------------------------------- CollectStat
@@ -142,7 +169,7 @@ collect_stat #(
 
 // the point FIFO's tlast is redundant: CollectStat ends the pass on the responsibility stream's
 // verilator lint_off UNUSED
-wire unused = &{1'b0, pf_last_unused};
+wire unused = &{1'b0, pf_last_unused, cs_r_ready};  // cs_r_ready: checked, not used (header)
 // verilator lint_on UNUSED
 
 `ifndef SYNTHESIS
@@ -170,6 +197,14 @@ always @(posedge clk) begin
     end
     if (rst) begin
         contract_in_pass_reg <= 1'b0;
+    end
+end
+
+// The free-running pipeline's premise (header): CollectStat takes every responsibility word in
+// the cycle it comes out. A word it could not take would be lost, so this is fatal.
+always @(posedge clk) begin
+    if (!rst && ar_valid && !cs_r_ready) begin
+        $fatal(1, "kmem_core: a responsibility word came out while CollectStat could not take it (%m)");
     end
 end
 `endif

@@ -431,7 +431,7 @@ def core_latency(k_max: int) -> int:
 
 # rtl/collect_stat.v: edges from taking a pass's last point to its first statistics word presented
 # (the accumulation pipeline drains, then the readout starts)
-COLLECT_STAT_READOUT_START = 6
+COLLECT_STAT_READOUT_START = 7
 
 
 def pass_cycle_bound(n: int, k: int, k_max: int) -> int:

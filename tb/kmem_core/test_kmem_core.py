@@ -1,6 +1,6 @@
 """kmem_core: whole passes, K-means then EM, against pymodel.core.ip.run_pass integer for integer
 (the statistics block of numerics section 9); idle x backpressure; a real scene; the
-throughput bound N - 1 + LATENCY + 6 + (K + 1) * 8 cycles."""
+throughput bound N - 1 + LATENCY + 7 + (K + 1) * 8 cycles."""
 
 from __future__ import annotations
 
