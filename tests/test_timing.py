@@ -230,6 +230,7 @@ def test_quick_flow(tmp_path):
     # the PE is really there: its multipliers are placed (three |d| products, two Phi, A Phi)
     assert pe["utilization"].get("MULT18X18D", 0) >= 6
     cp = pe["critical_path"]
-    assert cp["total_ns"] > 0 and cp["logic_cells"] >= 1
+    # (with the multipliers' input registers packed, the path may be a block's clock-to-out and a route)
+    assert cp["total_ns"] > 0 and cp["logic_ns"] > 0
     # the budget: every register-to-register path of the PE within 8 levels
     assert s["logic_levels"]["calprob_pe"] <= timing.MAX_LEVELS, s["logic_level_paths"]["calprob_pe"]

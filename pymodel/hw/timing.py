@@ -9,10 +9,11 @@
    ZCU102. A second yardstick, one registered 16 x 16 product (generated here), is the ceiling of
    this flow for any design that multiplies: Yosys maps it to a MULT18X18D without the block's own
    registers. Registers that directly follow a block RAM's read port are packed into its output
-   register (`pack_ebr_outreg`), as the vendors' tools do and Yosys does not. With `--pack-mult`,
-   the registers in front of each MULT18X18D go into its input registers (`pack_mult_regs`; not
-   its output register: nextpnr does not time a block's inside, so the multiply would leave the
-   timed paths); measured, it slows the core (docs/synthesis.md), so it is not the default.
+   register (`pack_ebr_outreg`), as the vendors' tools do and Yosys does not. The registers in
+   front of each MULT18X18D go into its input registers (`pack_mult_regs`; not its output
+   register: nextpnr does not time a block's inside, so the multiply would leave the timed paths);
+   the default since the sixth pipelining round, where it was measured to speed the core up (142.0
+   against 116.1 MHz, docs/synthesis.md); `--no-pack-mult` places without it.
 2. **UltraScale+ logic levels** (Debian's Yosys, synth_xilinx -family xcup -flatten -nowidelut,
    the flow of make synth mapped to LUT6 at most): for every register-to-register path, the cells
    on it (LUT, INV, MUXF7/8/9, CARRY8 and a DSP48E2's unregistered stages each count one level: a
@@ -600,7 +601,9 @@ def main(argv=None) -> int:
     ap.add_argument("--designs", help="place only these designs (comma-separated module names; the "
                                       "reference is always placed)")
     ap.add_argument("--pack-mult", action="store_true",
-                    help="ECP5: the registers in front of each MULT18X18D into its input registers")
+                    help="ECP5: the registers in front of each MULT18X18D into its input registers (the default)")
+    ap.add_argument("--no-pack-mult", action="store_true",
+                    help="ECP5: leave the MULT18X18D's input registers unused, as Yosys maps them")
     ap.add_argument("--levels-top", default="kmem_top", help="the design of the logic-level run (a module alone)")
     ap.add_argument("--out-dir", default="out/timing")
     a = ap.parse_args(argv)
@@ -608,8 +611,10 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     summary: dict = {"proxy": {
         "ecp5": "post-route static timing of nextpnr-ecp5 on an LFE5UM-85F, each design in a registered harness, "
-                "registers after a block RAM packed into its output register (with --pack-mult, registers before "
-                "a multiplier into its input registers); an ECP5 figure, not an UltraScale+ "
+                "registers after a block RAM packed into its output register"
+                + (", registers before a multiplier left in the fabric (--no-pack-mult)" if a.no_pack_mult else
+                   ", registers before a multiplier packed into its input registers")
+                + "; an ECP5 figure, not an UltraScale+ "
                 "one: read it as a ratio to the reference module, and against mult_reference (one registered "
                 "16 x 16 product: the flow's ceiling for a design that multiplies)",
         "logic_levels": "cells per register-to-register path of a flattened Yosys synth_xilinx -family xcup "
@@ -623,7 +628,7 @@ def main(argv=None) -> int:
     for top in placed:
         params = module_params(top, a.preset, a.k_pnr)
         seeds = a.seeds if top in (REFERENCE[0], MULT_REFERENCE, "kmem_core", "kmem_top") and not a.quick else 1
-        r = ecp5(out / f"ecp5-{top}", top, params, seeds, a.pack_mult)
+        r = ecp5(out / f"ecp5-{top}", top, params, seeds, pack_mult=not a.no_pack_mult)
         key = {REFERENCE[0]: "reference", MULT_REFERENCE: "mult_reference"}.get(top, top)
         summary["ecp5"][key] = r
         summary["fmax_mhz"][key] = r["fmax_mhz"]
