@@ -354,7 +354,7 @@ def pack_mult_regs(netlist: dict, top: str = "timing_harness", output: bool = Tr
     return packed
 
 
-def ecp5(work: Path, top: str, params: dict, seeds: int = 1, pack_mult: bool = False) -> dict:
+def ecp5(work: Path, top: str, params: dict, seeds: int = 1, pack_mult: bool = True) -> dict:
     """Synthesise and place-and-route ``top`` in its harness; fmax (median over seeds), the critical
     register-to-register path of the median seed, utilisation."""
     files = prepare(work, top, params)
