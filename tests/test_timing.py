@@ -235,7 +235,8 @@ def test_quick_flow(tmp_path):
     # the SDF analysis of the same seed: its worst path is nextpnr's, then worse-first, one per register
     tp = pe["top_paths"]
     assert 2 <= len(tp) <= timing.TOP_PATHS and tp[0]["total_ns"] == pytest.approx(cp["total_ns"], abs=0.01)
-    assert len({p["to"] for p in tp}) == len(tp) and all(a["total_ns"] >= b["total_ns"] for a, b in zip(tp, tp[1:]))
+    ns = [p["total_ns"] for p in tp]
+    assert len({p["to"] for p in tp}) == len(tp) and ns == sorted(ns, reverse=True)
     assert max(p["total_ns"] for p in pe["worst_by_stage"].values()) == tp[0]["total_ns"]
     # the budget: every register-to-register path of the PE within 8 levels
     assert s["logic_levels"]["calprob_pe"] <= timing.MAX_LEVELS, s["logic_level_paths"]["calprob_pe"]
