@@ -20,8 +20,9 @@
 //   J6 the accumulators are cleared (last word taken) only with no point in the accumulation
 //      pipeline (the header's clear contract, a simulation $fatal elsewhere), and the first word
 //      is presented only once it has drained;
-//   J7 the readout's registered decode (rec0_reg, trailer_reg, left_reg, fsel_reg, tsel_reg,
-//      done_reg) equals the decode of idx_reg, the index of the next word, throughout the readout
+//   J7 the readout's registered decode (rec0_reg, trailer_reg, left_reg, left1_reg, fsel_reg,
+//      tsel_reg, done_reg) equals the decode of idx_reg, the index of the next word, throughout the readout,
+//      and armed_reg is readout_reg && pipe_reg == 0 && !done_reg in every cycle
 //      (an invariant the induction needs, and the reason the words can be checked through idx_reg).
 // Covers: a whole block out with a stall on the output; a block of k_active < K_MAX records; a
 // trailer counting three points, one dropped; a point taken in the cycle after the last word.
@@ -103,6 +104,7 @@ always @(*) begin
     if (f_past_valid && !rst) begin
         assert(f_r_hs == f_z_hs);                                                // J1
         assert(readout_reg == f_out_phase);                                      // J3
+        assert(armed_reg == (readout_reg && pipe_reg == 5'd0 && !done_reg));     // J7
         assert(f_out_phase || !m_axis_tvalid);
         assert(!f_out_phase || (!s_r_axis_tready && !s_z_axis_tready));
         assert(f_in_pass || !f_out_phase);
@@ -117,6 +119,7 @@ always @(*) begin
                 assert(rec0_reg == (rec == {KW{1'b0}}));
                 assert(trailer_reg == (rec == k_active));
                 assert(left_reg == k_active - rec);
+                assert(left1_reg == (left_reg == KW'(1)));
                 assert(fsel_reg == (rec != k_active && field != 3'd7 ? 7'd1 << field : 7'd0));
                 assert(tsel_reg == (rec == k_active && field < 3'd2 ? 2'd1 << field : 2'd0));
             end

@@ -110,7 +110,10 @@ assign s_z_axis_tready = !readout_reg && s_r_axis_tvalid;
 wire out_free = !m_valid_reg || m_axis_tready;
 reg [4:0] pipe_reg;  // a point is in accumulation stage 1 to 5 (bit 0 first; 6: the accumulators)
 reg done_reg;        // the block's last word emitted (idx_reg past (k_active + 1) * 8 - 1)
-wire emit = readout_reg && pipe_reg == 5'd0 && out_free && !done_reg;
+// readout_reg && pipe_reg == 0 && !done_reg, computed a cycle ahead (J7 asserts it), so that the
+// emit enable, which loads the whole output stage, is one gate behind registers
+reg armed_reg;
+wire emit = armed_reg && out_free;
 wire finish = m_valid_reg && m_axis_tready && m_last_reg;
 
 // ---------------------------------------------------------------- accumulators
@@ -200,11 +203,12 @@ reg [KIW-1:0] sel_rec_reg;  // KIW bits: at the trailer it may alias a record (s
 // asserts them equal to the decode of idx_reg), so that a word is one AND-OR of its fields away
 // from the output register: rec0_reg rec = 0; trailer_reg rec = k_active; fsel_reg one-hot
 // field 0 to 6 of a component record, tsel_reg field 0 or 1 of the trailer; left_reg the
-// records after rec before the trailer (k_active - rec).
+// records after rec before the trailer (k_active - rec), left1_reg whether that is one.
 reg rec0_reg, trailer_reg;
 reg [6:0] fsel_reg;
 reg [1:0] tsel_reg;
 reg [KW-1:0] left_reg;
+reg left1_reg;  // left_reg == 1: the record after this one is the trailer
 wire [KIW-1:0] rec_i = sel_rec_reg;
 
 // level lv pairs the candidates 2q and 2q + 1 (which differ in bit lv of the select), in place;
@@ -279,6 +283,7 @@ always @(posedge clk) begin
             fsel_reg <= k_active == {KW{1'b0}} ? 7'd0 : 7'd1;
             tsel_reg <= k_active == {KW{1'b0}} ? 2'b01 : 2'b00;
             left_reg <= k_active;
+            left1_reg <= k_active == KW'(1);
         end
     end
 
@@ -299,14 +304,19 @@ always @(posedge clk) begin
                 // the next record: a component's, or the trailer after the last
                 rec0_reg <= 1'b0;
                 left_reg <= left_reg - 1'b1;
-                trailer_reg <= left_reg == KW'(1);
-                fsel_reg <= left_reg == KW'(1) ? 7'd0 : 7'd1;
-                tsel_reg <= left_reg == KW'(1) ? 2'b01 : 2'b00;
+                left1_reg <= left_reg == KW'(2);
+                trailer_reg <= left1_reg;
+                fsel_reg <= left1_reg ? 7'd0 : 7'd1;
+                tsel_reg <= left1_reg ? 2'b01 : 2'b00;
             end
         end
     end else if (m_axis_tready) begin
         m_valid_reg <= 1'b0;
     end
+
+    // in the readout no point is taken (take needs !readout_reg), so the accumulation pipeline
+    // only drains, and done_reg rises with the last word emitted (finish comes after it)
+    armed_reg <= readout_reg && pipe_reg[3:0] == 4'd0 && !done_reg && !(emit && field == 3'd7 && trailer_reg);
 
     if (finish) begin
         readout_reg <= 1'b0;
@@ -317,6 +327,7 @@ always @(posedge clk) begin
     if (rst) begin
         readout_reg <= 1'b0;
         done_reg <= 1'b0;
+        armed_reg <= 1'b0;
         idx_reg <= {IW{1'b0}};
         sel_rec_reg <= {KIW{1'b0}};
         m_valid_reg <= 1'b0;

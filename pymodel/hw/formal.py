@@ -110,7 +110,8 @@ MUTATIONS = [
      "wire take = !readout_reg && s_r_axis_tvalid && s_z_axis_tvalid;",
      "wire take = s_r_axis_tvalid && s_z_axis_tvalid;", False),
     ("the readout starts before the accumulation drains", "collect_stat.sby", "collect_stat.v",
-     "wire emit = readout_reg && pipe_reg == 5'd0 && out_free", "wire emit = readout_reg && out_free", False),
+     "armed_reg <= readout_reg && pipe_reg[3:0] == 4'd0 && !done_reg", "armed_reg <= readout_reg && !done_reg",
+     False),
     ("CollectStat ends the pass on CalProb's tlast", "kmem_core.sby:bmc", "kmem_core.v",
      ".s_r_axis_tlast(ar_last)", ".s_r_axis_tlast(cp_last)", False),
     ("the core takes the next pass's points during the block", "kmem_core.sby:bmc", "kmem_core.v",
@@ -270,6 +271,9 @@ def main(argv: list[str] | None = None) -> int:
         summary["mutations"][what] = {"sby": sby_name, "source": src, "status": status, "killed": killed}
         print(f"{'KILLED' if killed else 'SURVIVED':8} {what} ({src}, {sby_name} {'/'.join(proof_tasks)}: "
               f"{status})", flush=True)
+    if not summary["jobs"] and not summary["mutations"]:
+        print(f"formal: no job or mutation matches --only {args.only!r}: nothing was proved", file=sys.stderr)
+        return 2
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     verdict = "all proofs pass, every cover reached, every mutation killed" if not failed else f"{failed} failure(s)"
