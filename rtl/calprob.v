@@ -14,14 +14,17 @@
  * A = sat(rnd(w * rstd0 * rstd1 * rstd2, min(a_shift, SH_A_MAX)), 32) is formed
  * here when the parameters are written (param_wr_*), not per point, and stored
  * in the PE; a_shift (A_SHIFT) must be stable while they are written. mu, rstd
- * and w > 0 reach the PE on the write; A follows A_DELAY = 4 cycles later (its
- * products, shift and rounding each get a register), which is in time: the
- * first point after the write reads A at its stage 14 (A_STAGE).
+ * and w > 0 reach the PE on the write; A follows A_DELAY = 5 cycles later (its
+ * first products, their operand registers for the second product, that product,
+ * the shift and the rounding each get a register), which is in time: the first
+ * point after the write reads A at its stage 14 (A_STAGE).
  * In K-means mode axis j's squared difference is shifted left by 2 * km_shift[j]
  * (KM_SHIFT: every axis in the finest axis' unit, docs/numerics.md section 5).
  * Parameters may be written only while no point is in the pipeline (the core
  * guarantees it). Components k >= k_active produce words that AllocateResp
- * ignores.
+ * ignores. g_shift and km_shift are copied into each PE when its parameters
+ * are written (rtl/calprob_pe.v: no one register drives every PE's shifters),
+ * so they must be set before the writes and hold until the pass's last point.
  * The pipeline advances when its output register is free (backpressure stalls
  * it, nothing is lost). tlast passes through.
  * Latency: 17 cycles (d; the |d| product, its operands registered first; u and
@@ -143,17 +146,18 @@ always @(posedge clk) begin
 end
 
 // amplitude of the parameters being written: the exact product, rounded by the A shift, saturated,
-// in four registered steps (A_DELAY): w r0 and r1 r2; their product; its shift (rtl/rnd_shift.v);
-// A = sat(rnd(a_full, a_sh), 32)
+// in five registered steps (A_DELAY): w r0 and r1 r2; the same again, the second product's operand
+// registers (a multiplier's input registers: no product feeds another unregistered); their
+// product; its shift (rtl/rnd_shift.v); A = sat(rnd(a_full, a_sh), 32)
 localparam BW_W1 = BW_PI + BW_RSTD;
 localparam BW_W2 = 2 * BW_RSTD;
-reg [BW_W1-1:0] a_p01_q1;
-reg [BW_W2-1:0] a_p23_q1;
-reg [BW_AF-1:0] a_full_q2;
+reg [BW_W1-1:0] a_p01_q1, a_p01_q2;
+reg [BW_W2-1:0] a_p23_q1, a_p23_q2;
+reg [BW_AF-1:0] a_full_q3;
 wire [BW_A-1:0] a_rnd;
-reg [BW_A-1:0] a_new_q4;
-reg [3:0] a_en_reg;
-reg [4*KIW-1:0] a_k_reg;
+reg [BW_A-1:0] a_new_q5;
+reg [4:0] a_en_reg;
+reg [5*KIW-1:0] a_k_reg;
 wire [5:0] a_sh = a_shift > 6'(SH_A_MAX) ? 6'(SH_A_MAX) : a_shift;
 
 rnd_shift #(
@@ -164,7 +168,7 @@ rnd_shift #(
 a_rnd_inst (
     .clk(clk),
     .en(1'b1),
-    .x(a_full_q2),
+    .x(a_full_q3),
     .shift(a_sh),
     .out(a_rnd)
 );
@@ -172,12 +176,14 @@ a_rnd_inst (
 always @(posedge clk) begin
     a_p01_q1 <= BW_W1'(param_wr_w) * BW_W1'(param_wr_rstd[0 +: BW_RSTD]);
     a_p23_q1 <= BW_W2'(param_wr_rstd[BW_RSTD +: BW_RSTD]) * BW_W2'(param_wr_rstd[2*BW_RSTD +: BW_RSTD]);
-    a_full_q2 <= BW_AF'(a_p01_q1) * BW_AF'(a_p23_q1);
-    a_new_q4 <= a_rnd;
-    a_en_reg <= {a_en_reg[2:0], param_wr_en};
-    a_k_reg <= {a_k_reg[3*KIW-1:0], param_wr_k};
+    a_p01_q2 <= a_p01_q1;
+    a_p23_q2 <= a_p23_q1;
+    a_full_q3 <= BW_AF'(a_p01_q2) * BW_AF'(a_p23_q2);
+    a_new_q5 <= a_rnd;
+    a_en_reg <= {a_en_reg[3:0], param_wr_en};
+    a_k_reg <= {a_k_reg[4*KIW-1:0], param_wr_k};
     if (rst) begin
-        a_en_reg <= 4'd0;
+        a_en_reg <= 5'd0;
     end
 end
 
@@ -213,8 +219,8 @@ generate
             .wr_mu(param_wr_mu),
             .wr_rstd(param_wr_rstd),
             .wr_live(param_wr_w != {BW_PI{1'b0}}),
-            .wr_a_en(a_en_reg[3] && a_k_reg[3*KIW +: KIW] == KIW'(k)),
-            .wr_a(a_new_q4),
+            .wr_a_en(a_en_reg[4] && a_k_reg[4*KIW +: KIW] == KIW'(k)),
+            .wr_a(a_new_q5),
             .z(s_axis_tdata),
             .phi_addr(phi_addr[3*k*PHI_AW +: 3*PHI_AW]),
             .phi_data(phi_data[3*k*PHI_BW +: 3*PHI_BW]),
@@ -252,14 +258,17 @@ wire [PHI_BW-1:0] phi_unused = phi_data[2*N_ROM*PHI_BW-1 -: PHI_BW];
 `ifndef SYNTHESIS
 `ifndef FORMAL
 // The header's contracts, checked in simulation (docs/verification.md): parameters are written only
-// while no point is in the pipeline or entering it, A_SHIFT holds while they are written, and a
-// delayed A lands before any point has entered stage A_STAGE (where it is read). Not compiled in a formal
-// run (Yosys' read -formal defines FORMAL, not SYNTHESIS): the first and the third are assertions
-// of the core's job there (below), the second is not in any formal run.
+// while no point is in the pipeline or entering it, A_SHIFT holds while they are written, a
+// delayed A lands before any point has entered stage A_STAGE (where it is read), and a point enters
+// with G_SHIFT and KM_SHIFT as they were at the last parameter write (the PEs' copies). Not compiled
+// in a formal run (Yosys' read -formal defines FORMAL, not SYNTHESIS): the first and the third are
+// assertions of the core's job there (below), the second and the fourth are not in any formal run.
 reg contract_wr_reg;
 reg [5:0] contract_a_shift_reg;
+reg contract_copied_reg;
+reg [11:0] contract_copy_reg;
 // the window in which A_SHIFT is read: from the first write until the last one's A is shifted
-wire contract_a_shift_read = param_wr_en || a_en_reg[1:0] != 2'd0;
+wire contract_a_shift_read = param_wr_en || a_en_reg[2:0] != 3'd0;
 always @(posedge clk) begin
     contract_wr_reg <= contract_a_shift_read && !rst;
     contract_a_shift_reg <= a_shift;
@@ -269,8 +278,17 @@ always @(posedge clk) begin
     if (!rst && contract_a_shift_read && contract_wr_reg && a_shift != contract_a_shift_reg) begin
         $fatal(1, "calprob: contract broken: A_SHIFT changed while the parameters were written (%m)");
     end
-    if (!rst && a_en_reg[3] && valid_reg[STAGES-1:A_STAGE-2] != {(STAGES-A_STAGE+2){1'b0}}) begin
+    if (!rst && a_en_reg[4] && valid_reg[STAGES-1:A_STAGE-2] != {(STAGES-A_STAGE+2){1'b0}}) begin
         $fatal(1, "calprob: A written after a point passed the stage that reads it (%m)");
+    end
+    if (rst) begin
+        contract_copied_reg <= 1'b0;
+    end else if (param_wr_en) begin
+        contract_copied_reg <= 1'b1;
+        contract_copy_reg <= {g_shift, km_shift};
+    end
+    if (!rst && contract_copied_reg && s_axis_tvalid && advance && {g_shift, km_shift} != contract_copy_reg) begin
+        $fatal(1, "calprob: contract broken: G_SHIFT or KM_SHIFT changed after the parameters were written (%m)");
     end
 end
 `endif
@@ -289,7 +307,7 @@ always @(*) begin
         if (param_wr_en) begin
             assert(valid_reg == {STAGES{1'b0}} && !(s_axis_tvalid && advance));
         end
-        if (a_en_reg[3]) begin
+        if (a_en_reg[4]) begin
             assert(valid_reg[STAGES-1:A_STAGE-2] == {(STAGES-A_STAGE+2){1'b0}});
         end
     end

@@ -36,6 +36,10 @@
  * Every stage moves on `advance` (CalProb's pipeline control); the PE has no valid bits of its own.
  * The parameters (mu, rstd, whether w > 0) are written on wr_en, the amplitude
  * A = w rstd0 rstd1 rstd2 formed by CalProb on wr_a_en (a few cycles later).
+ * The pass settings g_shift and km_shift are taken on wr_en too, into the PE's own registers:
+ * a copy per PE, so that no one register drives the shifters of every PE (K times a shifter's
+ * width of loads); they must be set before the parameters are written and hold until the
+ * pass's last point (CalProb checks it in simulation; the core's contract implies it).
  */
 module calprob_pe #
 (
@@ -123,6 +127,7 @@ reg signed [BW_MU-1:0] mu_reg [0:2];
 reg [BW_RSTD-1:0] rstd_reg [0:2];
 reg live_reg;
 reg [BW_A-1:0] a_reg;
+reg [5:0] g_shift_reg, km_shift_reg;  // the pass settings, this PE's copy
 
 always @(posedge clk) begin
     if (wr_en) begin
@@ -133,6 +138,8 @@ always @(posedge clk) begin
         rstd_reg[1] <= wr_rstd[BW_RSTD +: BW_RSTD];
         rstd_reg[2] <= wr_rstd[2*BW_RSTD +: BW_RSTD];
         live_reg <= wr_live;
+        g_shift_reg <= g_shift;
+        km_shift_reg <= km_shift;
     end
     if (wr_a_en) begin
         a_reg <= wr_a;
@@ -147,17 +154,16 @@ reg [BW_D-1:0] mag_q2 [0:2];
 reg [BW_MB-1:0] mb_q2 [0:2];
 // stage 3: |d| * rstd (EM) or |d| * |d| (K-means), one multiplier per axis
 reg [BW_M-1:0] prod_q3 [0:2];
-// stage 4: u (EM) and each axis' d^2 scaled (K-means); stage 5: the first two summed, the third
-// beside them; stage 6: D (one adder a stage)
+// stage 4: u (EM); in K-means each axis' d^2 scaled, the first two summed, the third beside
+// them; stage 5: D (one adder a stage); stage 6 on: D waits beside the phi chain
 reg [BW_UI-1:0] u_q4 [0:2];
-reg [BW_DIST-1:0] dsq_q4 [0:2];
-reg [BW_DIST-1:0] dsq01_q5, dsq2_q5;
+reg [BW_DIST-1:0] dsq01_q4, dsq2_q4;
 // stage 6: phi (the ROM's output registers); stage 7: the phi products' operand registers;
 // far and dist wait beside the phi chain
 wire [PHI_BW-1:0] phi_q6 [0:2];
 reg [PHI_BW-1:0] phi_q7 [0:2];
 reg [BW_L-1:0] far_q [5:16];
-reg [BW_DIST-1:0] dist_q [6:16];
+reg [BW_DIST-1:0] dist_q [5:16];
 // stages 8-13: phi0 phi1 and phi2; phi01 rounded; the operands phi01, phi2; phi01 phi2;
 // Phi rounded; the operand Phi
 reg [2*PHI_BW-1:0] t_q8;
@@ -215,15 +221,15 @@ rnd_inst (
     .clk(clk),
     .en(advance),
     .x(g_full_q15),
-    .shift(g_shift),
+    .shift(g_shift_reg),
     .out(g_q17)
 );
 
 localparam [2*PHI_BW-1:0] PHI_HALF = (2*PHI_BW)'(1) << (PHI_BW - 1);
 // K-means: each axis' d^2 in the finest axis' unit (BW_DIST leaves 2 * 3 bits for the scale)
-wire [BW_DIST-1:0] dsq0 = BW_DIST'(prod_q3[0]) << {km_shift[1:0], 1'b0};
-wire [BW_DIST-1:0] dsq1 = BW_DIST'(prod_q3[1]) << {km_shift[3:2], 1'b0};
-wire [BW_DIST-1:0] dsq2 = BW_DIST'(prod_q3[2]) << {km_shift[5:4], 1'b0};
+wire [BW_DIST-1:0] dsq0 = BW_DIST'(prod_q3[0]) << {km_shift_reg[1:0], 1'b0};
+wire [BW_DIST-1:0] dsq1 = BW_DIST'(prod_q3[1]) << {km_shift_reg[3:2], 1'b0};
+wire [BW_DIST-1:0] dsq2 = BW_DIST'(prod_q3[2]) << {km_shift_reg[5:4], 1'b0};
 // the far word: the three clamped indices summed, the L1 distance in units of sigma / 64
 wire [BW_L-1:0] idx_sum = BW_L'(phi_addr[0 +: PHI_AW]) + BW_L'(phi_addr[PHI_AW +: PHI_AW])
                         + BW_L'(phi_addr[2*PHI_AW +: PHI_AW]);
@@ -232,17 +238,14 @@ integer st;
 
 always @(posedge clk) begin
     if (advance) begin
-        dsq_q4[0] <= dsq0;
-        dsq_q4[1] <= dsq1;
-        dsq_q4[2] <= dsq2;
-        dsq01_q5 <= dsq_q4[0] + dsq_q4[1];
-        dsq2_q5 <= dsq_q4[2];
-        dist_q[6] <= dsq01_q5 + dsq2_q5;
+        dsq01_q4 <= dsq0 + dsq1;
+        dsq2_q4 <= dsq2;
+        dist_q[5] <= dsq01_q4 + dsq2_q4;
         far_q[5] <= live_reg ? idx_sum : L_DEAD;
         for (st = 6; st <= 16; st = st + 1) begin
             far_q[st] <= far_q[st-1];
         end
-        for (st = 7; st <= 16; st = st + 1) begin
+        for (st = 6; st <= 16; st = st + 1) begin
             dist_q[st] <= dist_q[st-1];
         end
         t_q8 <= phi_q7[0] * phi_q7[1];

@@ -22,10 +22,12 @@
  * bit of the numerator. One input per clock; the whole pipe advances when the
  * output register is empty or being read (m_axis_tready), so backpressure
  * stalls it without losing or duplicating words.
- * Latency: 18 cycles, two for the normalisation (the leading one found, then
- * s_t = ({s, 15'b0} >> e)[15:0], one shifter for both directions) and one per
- * division stage: m_axis_tvalid rises 18 clock edges after the edge that
- * accepted the input.
+ * Latency: 18 cycles: three for the normalisation (the nibble of the leading
+ * one; the shift by whole nibbles and the leading one inside the nibble; the
+ * last shift, s_t = ({s, 15'b0} >> e)[15:0], one shifter for both directions,
+ * together with the first division stage, which always takes) and one per
+ * remaining division stage: m_axis_tvalid rises 18 clock edges after the edge
+ * that accepted the input.
  */
 module recip_unit #
 (
@@ -84,22 +86,30 @@ wire advance = !m_axis_tvalid || m_axis_tready;
 
 assign s_axis_tready = advance;
 
-// normalisation stage 1: the leading one of s, written flat (bit i is the leading one when no
-// higher bit is set; e's bit b is the OR of the leading-one flags at positions with bit b set)
-// rather than as a priority chain, so that the encoder is a few levels deep
-reg [S_WIDTH-1:0] is_lead;
-reg [E_WIDTH-1:0] lead;
+// normalisation, spread over three stages so that each is a few LUTs deep (the first division
+// stage, whose compare always succeeds, is folded into the third):
+//   1. the nibble of s that holds its leading one, e_hi (e = 4 e_hi + e_lo), written flat: nibble
+//      g is the leading one's when it is non-zero and no higher nibble is;
+//   2. {s, 15'b0} shifted right by 4 e_hi, and e_lo, the leading one inside that nibble;
+//   3. s_t = that shifted right by e_lo (the leading one at bit 15 for every e), and division
+//      stage 1: its trial, {2^15 - 1, 1} = 2^16 - 1, is at least any s_t < 2^16, so the stage
+//      always takes: remainder 2^16 - 1 - s_t = ~s_t, quotient bit 1.
+// s = 0 gives e_hi = e_lo = 0, s_t = 0, as the one-stage form did.
+localparam S32_PAD = 32 - S_WIDTH;
+wire [31:0] s32 = {{S32_PAD{1'b0}}, s_axis_tdata};
+reg [7:0] nz;
+reg [2:0] e_hi;
 integer i, b;
 
 always @* begin
-    for (i = 0; i < S_WIDTH; i = i + 1) begin
-        is_lead[i] = s_axis_tdata[i] && (s_axis_tdata >> (i + 1)) == {S_WIDTH{1'b0}};
+    for (i = 0; i < 8; i = i + 1) begin
+        nz[i] = s32[4*i +: 4] != 4'd0;
     end
-    for (b = 0; b < E_WIDTH; b = b + 1) begin
-        lead[b] = 1'b0;
-        for (i = 0; i < S_WIDTH; i = i + 1) begin
+    for (b = 0; b < 3; b = b + 1) begin
+        e_hi[b] = 1'b0;
+        for (i = 0; i < 8; i = i + 1) begin
             if ((i >> b) % 2 == 1) begin
-                lead[b] = lead[b] | is_lead[i];
+                e_hi[b] = e_hi[b] | (nz[i] && (nz >> (i + 1)) == 8'd0);
             end
         end
     end
@@ -107,45 +117,68 @@ end
 
 reg n1_valid_reg;
 reg n1_zero_reg;
-reg [E_WIDTH-1:0] n1_lead_reg;
+reg [2:0] n1_ehi_reg;
 reg [S_WIDTH-1:0] n1_s_reg;
 reg [SIDE_WIDTH-1:0] n1_side_reg;
 
-// normalisation stage 2: s_t = (s << 15) >> e puts the leading one at bit 15 for every e
-wire [S_WIDTH+14:0] n1_shifted = {n1_s_reg, 15'd0} >> n1_lead_reg;
-reg [ROW_WIDTH-1:0] n2_row_reg;
+// stage 2: the coarse shift and the leading one inside the nibble
+wire [31:0] n1_s32 = {{S32_PAD{1'b0}}, n1_s_reg};
+wire [46:0] n1_coarse = {n1_s32, 15'd0} >> {n1_ehi_reg, 2'b00};
+// (bit 0 of the nibble never decides: it is the leading one only when it is the only one)
+wire [3:1] n1_nib = n1_s32[{n1_ehi_reg, 2'b00} + 5'd1 +: 3];
+wire [1:0] n1_elo = {n1_nib[3] || n1_nib[2], n1_nib[3] || (!n1_nib[2] && n1_nib[1])};
+
+reg n2_valid_reg;
+reg n2_zero_reg;
+reg [2:0] n2_ehi_reg;
+reg [1:0] n2_elo_reg;
+reg [Q_WIDTH+2:0] n2_coarse_reg;  // the bits that the fine shift (0 to 3) can bring into s_t
+reg [SIDE_WIDTH-1:0] n2_side_reg;
+
+// stage 3: s_t and division stage 1
+wire [Q_WIDTH+2:0] n2_fine = n2_coarse_reg >> n2_elo_reg;
+wire [Q_WIDTH-1:0] n2_st = n2_fine[Q_WIDTH-1:0];
+reg [ROW_WIDTH-1:0] n3_row_reg;
 
 always @(posedge clk) begin
     if (advance) begin
         n1_valid_reg <= s_axis_tvalid;
         n1_zero_reg <= s_axis_tdata == {S_WIDTH{1'b0}};
-        n1_lead_reg <= lead;
+        n1_ehi_reg <= e_hi;
         n1_s_reg <= s_axis_tdata;
         n1_side_reg <= {s_axis_tlast, s_axis_tuser};
-        n2_row_reg <= {n1_valid_reg, n1_zero_reg, n1_lead_reg, n1_shifted[Q_WIDTH-1:0],
-                       R_WIDTH'((1 << 15) - 1), {Q_WIDTH{1'b0}}, n1_side_reg};
+        n2_valid_reg <= n1_valid_reg;
+        n2_zero_reg <= n1_zero_reg;
+        n2_ehi_reg <= n1_ehi_reg;
+        n2_elo_reg <= n1_elo;
+        n2_coarse_reg <= n1_coarse[Q_WIDTH+2:0];
+        n2_side_reg <= n1_side_reg;
+        n3_row_reg <= {n2_valid_reg, n2_zero_reg, n2_ehi_reg, n2_elo_reg, n2_st, 1'b0, ~n2_st,
+                       Q_WIDTH'(1), n2_side_reg};
     end
     if (rst) begin
         n1_valid_reg <= 1'b0;
-        n2_row_reg[ROW_WIDTH-1] <= 1'b0;
+        n2_valid_reg <= 1'b0;
+        n3_row_reg[ROW_WIDTH-1] <= 1'b0;
     end
 end
 
-// the bits of s shifted out below s_t
+// the bits of s shifted out below s_t, and the top of the fine shift's input
 // verilator lint_off UNUSED
-wire unused_shifted = &{1'b0, n1_shifted[S_WIDTH+14:Q_WIDTH]};
+wire unused_shifted = &{1'b0, n1_coarse[46:Q_WIDTH+3], n2_fine[Q_WIDTH+2:Q_WIDTH]};
 // verilator lint_on UNUSED
 
 // ---------------------------------------------------------------- division
 // row layout helpers
 `define ROW_VALID(r) r[ROW_WIDTH-1]
 
-wire [ROW_WIDTH-1:0] row [0:STAGES];
-assign row[0] = n2_row_reg;
+// row[k] is the row after division stage k (stage 1 is folded into the normalisation)
+wire [ROW_WIDTH-1:0] row [1:STAGES];
+assign row[1] = n3_row_reg;
 
 genvar k;
 generate
-    for (k = 0; k < STAGES; k = k + 1) begin : gen_stage
+    for (k = 1; k < STAGES; k = k + 1) begin : gen_stage
         wire [SIDE_WIDTH-1:0] side_in = row[k][SIDE_WIDTH-1:0];
         wire [Q_WIDTH-1:0]    q_in    = row[k][SIDE_WIDTH +: Q_WIDTH];
         wire [R_WIDTH-1:0]    rem_in  = row[k][SIDE_WIDTH + Q_WIDTH +: R_WIDTH];
@@ -192,8 +225,10 @@ assign m_axis_tlast = row_out[USER_WIDTH];
 `ifdef FORMAL_RECIP_ROWS
 assign f_stage_valid[0] = n1_valid_reg;
 assign f_stage_side[0 +: SIDE_WIDTH] = n1_side_reg;
+assign f_stage_valid[1] = n2_valid_reg;
+assign f_stage_side[SIDE_WIDTH +: SIDE_WIDTH] = n2_side_reg;
 generate
-    for (k = 0; k <= STAGES; k = k + 1) begin : gen_f_stage
+    for (k = 1; k <= STAGES; k = k + 1) begin : gen_f_stage
         assign f_stage_valid[k+1] = row[k][ROW_WIDTH-1];
         assign f_stage_side[(k+1)*SIDE_WIDTH +: SIDE_WIDTH] = row[k][SIDE_WIDTH-1:0];
     end

@@ -13,6 +13,7 @@ from pymodel.paths import TB
 
 CASES = [
     ("calprob", "param_write_mid_pass", "a parameter written while a point is in the pipeline"),
+    ("calprob", "setting_change_after_write", "G_SHIFT or KM_SHIFT changed after the parameters were written"),
     ("kmem_core", "param_write_mid_pass", "a parameter written while a pass was in flight"),
     ("kmem_core", "setting_change_mid_pass", "a pass setting changed while the pass was in flight"),
 ]

@@ -387,6 +387,8 @@ _RTL_PARAM = {
 RTL_MODULE_PARAMS = {
     "calprob": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "BW_L", "SH_MU", "SH_U", "SH_LUT",
                 "SH_A_MAX"],
+    # the PE as calprob instantiates it (its other parameters are calprob's constants, the PE's defaults)
+    "calprob_pe": ["BW_Z", "BW_MU", "BW_RSTD", "BW_G", "BW_DIST", "BW_L", "SH_MU", "SH_U", "SH_LUT"],
     "allocate_resp": ["BW_G", "BW_DIST", "BW_L", "BW_R", "BW_S"],
     "collect_stat": ["BW_Z", "BW_R", "SH_TAU", "ACC_ETA", "ACC_RHO", "ACC_TAU", "CNT_WIDTH"],
     "kmem_core": ["BW_Z", "BW_MU", "BW_RSTD", "BW_PI", "BW_G", "BW_DIST", "BW_L", "BW_R", "BW_S", "SH_MU", "SH_U",
@@ -408,7 +410,7 @@ _RTL_DERIVED = {
 def rtl_parameters(module: str, preset_name: str, k_max: int) -> dict:
     """The Verilog parameters of ``module`` for a preset and K_MAX, derived from spec.json."""
     p = preset(preset_name)
-    out = {} if module == "point_unpack" else {"K_MAX": k_max}
+    out = {} if module in ("point_unpack", "calprob_pe") else {"K_MAX": k_max}
     for name in RTL_MODULE_PARAMS[module]:
         out[name] = _RTL_DERIVED[name](module, p) if name in _RTL_DERIVED else getattr(p, _RTL_PARAM[name])
     return out

@@ -32,6 +32,8 @@ async def run_contract_case(dut):
     core = hasattr(dut, "k_active")
     if core and tb.sink is not None:
         tb.sink.pause = True  # the statistics wait: the pass stays in flight after CalProb drains
+    if case == "setting_change_after_write":  # calprob: the PEs hold the copy taken at the write
+        dut.g_shift.value = (int(dut.g_shift.value) + 1) % 48
     tb.source.send_nowait(AxiStreamFrame(tdata=pack_rows(z, pr.bw_z)))
     # calprob: points in its pipeline; kmem_core: every point through CalProb, the pass not ended
     await ClockCycles(dut.clk, 12 if not core else z.shape[0] + 150)
