@@ -87,6 +87,9 @@ def test_a_combinational_loop_is_an_error(tmp_path):
 
 def test_names():
     assert sdf_paths.register("dut.x.count_reg_TRELLIS_FF_Q_3") == "dut.x.count_reg"
+    assert sdf_paths.register("dut.x.p_TRELLIS_FF_Q_12_DI_MULT18X18D_P30") == "dut.x.p (MULT18X18D)"
+    assert sdf_paths.register("dut.x.g[0].rzz_MULT18X18D_P9") == "dut.x.g[0].rzz (MULT18X18D)"
+    assert sdf_paths.stage("dut.x.g[0].rzz (MULT18X18D)") == "x.g[0]"
     assert sdf_paths.stage("dut.calprob_inst.gen_pe[1].pe_inst.g_shift") == "calprob_inst.gen_pe[1].pe_inst"
     assert sdf_paths.stage("dut.a.b[2.5]") == "a"
     assert sdf_paths.stage("dut.tail_reg") == "(top)" and sdf_paths.stage("sout") == "timing_harness"

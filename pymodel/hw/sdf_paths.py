@@ -35,6 +35,9 @@ _SETUPHOLD = re.compile(r"\(SETUPHOLD\s+\((?:posedge|negedge)\s+(\S+)\)\s+\((?:p
                         r"\(([^)]*)\)\s*\(([^)]*)\)")
 _ESC = re.compile(r"\\(.)")
 _FF_SUFFIX = re.compile(r"_TRELLIS_FF_Q(_\d+)?$")
+# a multiplier block is named by the net of one of its product bits: the register it feeds, or the
+# product's own name
+_MULT_SUFFIX = re.compile(r"(_TRELLIS_FF_Q(_\d+)?_DI)?_MULT18X18D_P\d+$")
 
 
 def _slow(*triples: str) -> float:
@@ -98,7 +101,11 @@ def parse(path: Path) -> dict:
 
 def register(inst: str) -> str:
     """The register (bus) a cell belongs to: nextpnr names a flip-flop by the net it drives
-    (``dut.x.count_reg_TRELLIS_FF_Q_3`` is a bit of ``dut.x.count_reg``)."""
+    (``dut.x.count_reg_TRELLIS_FF_Q_3`` is a bit of ``dut.x.count_reg``); a MULT18X18D with its
+    input registers by the product it forms (``dut.x.p_TRELLIS_FF_Q_DI_MULT18X18D_P30`` is
+    ``dut.x.p (MULT18X18D)``, the block whose product register is ``dut.x.p``)."""
+    if _MULT_SUFFIX.search(inst):
+        return _MULT_SUFFIX.sub("", inst) + " (MULT18X18D)"
     return _FF_SUFFIX.sub("", inst)
 
 
