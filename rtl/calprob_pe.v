@@ -24,8 +24,8 @@
  * ROM's output register, read with the same enable: stage 6 (stage 5 is the
  * block RAM's own read register).
  * Stages (registers named <what>_q<stage>): 1 |d| and the product's second operand; 2 the
- * product's operands; 3 prod; 4 u and the three axes' d^2 scaled; 5 the ROM read, far and the
- * first two d^2 summed; 6 phi (the ROM's output register) and dist; 7 the phi operands;
+ * product's operands; 3 prod; 4 u, and the first two axes' d^2 scaled and summed beside the
+ * third's scaled; 5 the ROM read, far and dist; 6 phi (the ROM's output register); 7 the phi operands;
  * 8 phi0 phi1; 9 phi01 rounded; 10 the operands phi01, phi2; 11 phi01 phi2; 12 Phi rounded;
  * 13 the operand Phi; 14 A Phi in two 16-bit halves; 15 their sum g_full; 16 g shifted
  * (rnd_inst); 17 out.
