@@ -20,6 +20,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -210,12 +211,23 @@ def run_sby(sby: Path, tasks: list[str] | None = None, timeout: int = 1800) -> d
     t0 = time.perf_counter()
     cmd = sby_tool() + ["-f", sby.name] + (tasks or [])
     env = dict(os.environ, PATH=str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
-    p = subprocess.run(cmd, cwd=sby.parent, capture_output=True, text=True, timeout=timeout, env=env)
+    # a session of its own, so that a timeout stops the solvers sby started, not sby alone
+    p = subprocess.Popen(cmd, cwd=sby.parent, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+                         start_new_session=True)
+    timed_out = False
+    try:
+        log_out, _ = p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        log_out, _ = p.communicate()
+        timed_out = True
     out: dict[str, dict] = {}
     for task_dir in sorted(d for d in sby.parent.glob(sby.stem + "_*") if (d / "logfile.txt").exists()):
         task = task_dir.name[len(sby.stem) + 1:]
         log = (task_dir / "logfile.txt").read_text() if (task_dir / "logfile.txt").exists() else ""
         status = task_status(log)
+        if timed_out and not re.search(r"DONE \(\w+, rc=", log):
+            status = "TIMEOUT"  # not a verdict: counted as a failure
         how = "k-induction" if "successful proof by k-induction" in log else task
         depth = re.search(rf"^{task}: depth (\d+)", sby.read_text(), re.M)
         out[task] = {"status": status, "how": how,
@@ -224,7 +236,9 @@ def run_sby(sby: Path, tasks: list[str] | None = None, timeout: int = 1800) -> d
                      "seconds": round(time.perf_counter() - t0, 1)}
     if not out:
         out["error"] = {"status": "ERROR", "how": "", "depth": None, "unreached": 0,
-                        "seconds": round(time.perf_counter() - t0, 1), "stderr": (p.stdout + p.stderr)[-2000:]}
+                        "seconds": round(time.perf_counter() - t0, 1), "stderr": log_out[-2000:]}
+        if timed_out:
+            out["error"]["status"] = "TIMEOUT"
     return out
 
 
