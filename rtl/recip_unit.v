@@ -75,6 +75,12 @@ localparam SIDE_WIDTH = USER_WIDTH + 1;
 localparam ROW_WIDTH = 1 + 1 + E_WIDTH + Q_WIDTH + R_WIDTH + Q_WIDTH + SIDE_WIDTH;
 
 initial begin
+    // e = {e_hi (3 bits: 8 nibbles of a 32-bit s), e_lo (2 bits)}: the normalisation below is
+    // written for E_WIDTH = 5
+    if (E_WIDTH != 5) begin
+        $error("the normalisation's nibble split needs E_WIDTH = 5 (instance %m)");
+        $finish;
+    end
     if (S_WIDTH < 2 || S_WIDTH > 31) begin
         $error("S_WIDTH must be in 2..31 (instance %m)");
         $finish;
