@@ -18,7 +18,8 @@
 //      R is never back-pressured while any is due;
 //   D5 an error response sets err, which stays set until the next start; after
 //      cancel no burst is requested, the output stays idle, and once busy falls
-//      the FIFO is empty (no beat left over for the next transfer's consumer);
+//      the FIFO and the output register are empty (no beat left over for the
+//      next transfer's consumer);
 //   D6 busy stays high while any requested beat is due.
 // Inductive strengthening (asserted too, so that k-induction closes): the FIFO
 // credit (credit + beats requested and not arrived + the inner FIFO's words, read
@@ -149,12 +150,12 @@ always @(*) begin
             assert(!m_axis_tvalid);                                                      // D5
         end
         if (f_cancelled && !busy) begin
-            assert(f_fifo_words == 0);                                                   // D5
+            assert(f_fifo_words == 0 && !out_valid_reg);                                 // D5
         end
         // (induction) a flush ends with the FIFO empty, and only a beat taken on the last edge
         // can be in the FIFO's RAM while its output is empty
         if (f_cancelled && !flush_reg) begin
-            assert(f_fifo_words == 0 && f_due == 0 && !m_axi_arvalid);
+            assert(f_fifo_words == 0 && !out_valid_reg && f_due == 0 && !m_axi_arvalid);
         end
         if (f_fifo_words != 0 && !fifo_valid) begin
             assert(landed_reg);

@@ -10,15 +10,17 @@
 //   L2 BVALID/RVALID, once high, stay high with BRESP/RRESP/RDATA stable until
 //      their READY;
 //   L3 every write is answered exactly once and in order: AW and W are taken
-//      in the same cycle, at most one write is outstanding and BVALID is high
-//      exactly when one is; the same for AR and R;
-//   L4 the busy rule: a write other than to STATUS while a pass is busy (or
-//      in the cycle START is written) answers SLVERR, sets REFUSED and changes
-//      no configuration register; START then does not pulse;
+//      in the same cycle, at most one write is outstanding and it is either
+//      held for the next cycle (then BVALID is low) or answered (BVALID high);
+//      the same for AR and R, without the holding cycle;
+//   L4 the busy rule: a write other than to STATUS applied while a pass is
+//      busy (or in the cycle START is written) answers SLVERR, sets REFUSED and
+//      changes no configuration register; START then does not pulse; a write
+//      is applied in the cycle after it is taken (its offset decoded, held);
 //   L5 no configuration register changes while a pass is busy, and START is a
 //      one-cycle pulse;
 //   L6 an unmapped write answers DECERR and changes nothing;
-//   L7 START pulses only in the cycle after a write taken while not busy (never right after
+//   L7 START pulses only in the cycle after a write applied while not busy (never right after
 //      reset), and every configuration register but CTRL's is then as it was in that cycle
 //      (what formal/kmem_regs_abs.v assumes in kmem_top's sequencer proof).
 // Covers: AW before W, W before AW, a write refused while busy, a read
@@ -84,7 +86,10 @@ always @(posedge clk) begin
                 assert(s_axil_rvalid && s_axil_rresp == $past(s_axil_rresp)
                        && s_axil_rdata == $past(s_axil_rdata));
             end
-            if ($past(wr && busy_now && waddr != REG_STATUS && wresp != RESP_DECERR)) begin
+            if ($past(wr)) begin
+                assert(app && req_status_reg == ($past(waddr) == REG_STATUS));          // L4
+            end
+            if ($past(app && busy_now && !req_status_reg && wresp != RESP_DECERR)) begin
                 assert(s_axil_bresp == RESP_SLVERR && refused_reg);                     // L4
                 assert(f_cfg == $past(f_cfg) && !start);
             end
@@ -94,7 +99,7 @@ always @(posedge clk) begin
             if ($past(start)) begin
                 assert(!start);
             end
-            if ($past(wr && wresp == RESP_DECERR)) begin
+            if ($past(app && wresp == RESP_DECERR)) begin
                 assert(s_axil_bresp == RESP_DECERR && f_cfg == $past(f_cfg) && !start); // L6
             end
         end
@@ -104,7 +109,13 @@ end
 always @(*) begin
     if (f_past_valid && !rst) begin
         assert(f_aw_hs == f_w_hs);                                                      // L3
-        assert(f_wr_out <= 2'd1 && s_axil_bvalid == (f_wr_out == 2'd1));
+        assert(f_wr_out <= 2'd1 && (s_axil_bvalid || req_valid_reg) == (f_wr_out == 2'd1));
+        assert(!(s_axil_bvalid && req_valid_reg));
+        // the held write's flags: at most one kind, the selects one-hot and only for a configuration write
+        if (req_valid_reg) begin
+            assert(32'(req_cfg_reg) + 32'(req_status_reg) + 32'(req_ro_reg) <= 1);
+            assert(req_cfg_reg == (req_sel_reg != 0) && $onehot0(req_sel_reg));
+        end
         assert(f_rd_out <= 2'd1 && s_axil_rvalid == (f_rd_out == 2'd1));
     end
 end
@@ -115,8 +126,8 @@ always @(posedge clk) begin
         f_aw_first <= 1'b0;
         f_w_first <= 1'b0;
     end else begin
-        if (s_axil_awvalid && !s_axil_wvalid && !bvalid_reg) f_aw_first <= 1'b1;
-        if (s_axil_wvalid && !s_axil_awvalid && !bvalid_reg) f_w_first <= 1'b1;
+        if (s_axil_awvalid && !s_axil_wvalid && !bvalid_reg && !req_valid_reg) f_aw_first <= 1'b1;
+        if (s_axil_wvalid && !s_axil_awvalid && !bvalid_reg && !req_valid_reg) f_w_first <= 1'b1;
         if (f_aw_hs) begin
             f_aw_first <= 1'b0;
             f_w_first <= 1'b0;
@@ -128,7 +139,7 @@ always @(posedge clk) begin
     if (f_past_valid && !rst && !$past(rst)) begin
         cover(f_aw_hs && f_aw_first);
         cover(f_aw_hs && f_w_first);
-        cover($past(wr && busy && waddr == REG_N) && s_axil_bvalid && s_axil_bresp == RESP_SLVERR);
+        cover($past(app && busy && req_sel_reg[W_N]) && s_axil_bvalid && s_axil_bresp == RESP_SLVERR);
         cover(s_axil_rvalid && !s_axil_rready && $past(s_axil_rvalid && !s_axil_rready));
         cover($past(f_b_hs) && f_aw_hs);
         cover(start);

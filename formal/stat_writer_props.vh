@@ -254,6 +254,9 @@ always @(*) begin
             assert(aw_left_reg == 0 && !m_axi_awvalid && w_left_reg == 0 && w_burst_reg == 0 && !m_axi_wvalid);
             assert(b_pending_reg == 0 && f_b_seen == f_aw_bursts);
         end
+        // the registered flags are what they stand for; busy (a register) covers busy_now
+        assert(w_left_nz_reg == (w_left_reg != 0) && w_burst_nz_reg == (w_burst_reg != 0));
+        assert(busy_reg || !busy_now);
         assert(f_word_in == (f_words > (LEN_WIDTH+LW+1)'(f_idx)));
         if (!f_word_in) begin
             assert(f_beat_of_idx >= (LEN_WIDTH+LW+1)'(f_w_sent + (LEN_WIDTH+1)'(m_axi_wvalid)));

@@ -12,14 +12,16 @@
  * all of its beats not already reserved, so R is never back-pressured by a full
  * FIFO and the read channel streams at full rate while memory answers.
  *
- * Output: one beat per transfer; tlast on the last beat of the transfer; tuser
+ * Output: one beat per transfer, from a register behind the FIFO (the RAM's
+ * output register: see below); tlast on the last beat of the transfer; tuser
  * set on a beat whose response was SLVERR/DECERR. `err` is sticky per transfer
  * (cleared by start).
  * cancel: stop requesting, drop every beat still due and every beat in the FIFO
- * (the output stays idle) and go idle once all requested beats have arrived and
- * been dropped. busy is high from start until the last beat has arrived (normal)
- * or all are dropped (cancel: the FIFO is then empty); the FIFO may still hold
- * beats for the consumer when busy falls in normal operation.
+ * and its output register (the output stays idle) and go idle once all
+ * requested beats have arrived and been dropped. busy is high from start until
+ * the last beat has arrived (normal) or all are dropped (cancel: the FIFO and
+ * the output register are then empty); they may still hold beats for the
+ * consumer when busy falls in normal operation.
  * start is honoured only while !busy and not in a cycle with cancel.
  */
 module axi_rd_dma #
@@ -149,7 +151,9 @@ assign m_axi_rready = fifo_in_ready;
 
 wire [DATA_WIDTH-1:0] fifo_data;
 wire fifo_user, fifo_last, fifo_valid;
-wire fifo_pop = fifo_valid && (flush_reg || m_axis_tready);
+// the output register (below) takes a beat when it is empty or being taken
+wire out_load;
+wire fifo_pop = fifo_valid && (flush_reg || out_load);
 `ifdef FORMAL_AXI_RD_DMA
 wire [CW:0] f_fifo_words;  // the FIFO's words (formal only: formal/axi_rd_dma_props.vh)
 `endif
@@ -167,20 +171,46 @@ axis_fifo #(
 `endif
 );
 
-assign m_axis_tdata = fifo_data;
-assign m_axis_tuser = fifo_user;
-assign m_axis_tlast = fifo_last;
-assign m_axis_tvalid = fifo_valid && !flush_reg;
+// ---------------------------------------------------------------- output register
+// The FIFO's output word is its block RAM's read register, whose clock-to-out is long (5.8 ns on
+// ECP5 speed 6 without REGMODE OUTREG; a RAMB36 without DOB_REG is slow too): it feeds no logic
+// here but this one plain register, one enable and no reset, which a synthesis tool can pack into
+// the RAM's own output register (Lattice's and Xilinx's do; `make timing` does for Yosys). It is
+// a pipeline stage: one beat a clock at full rate, a stall holds it, one cycle more latency.
+reg [DATA_WIDTH+1:0] out_word_reg;
+reg out_valid_reg;
+assign out_load = !out_valid_reg || m_axis_tready;
 
-// while flushing, busy until the FIFO is empty: a beat taken on the last edge is in its RAM one
-// cycle before its output shows it (busy once fell there and left the beat for the next transfer's
-// consumer: found by formal/kmem_top.sby)
-assign busy = req_left_reg != 0 || pending_reg != 0 || arvalid_reg || (flush_reg && (fifo_valid || landed_reg));
+assign m_axis_tdata = out_word_reg[DATA_WIDTH-1:0];
+assign m_axis_tuser = out_word_reg[DATA_WIDTH];
+assign m_axis_tlast = out_word_reg[DATA_WIDTH+1];
+assign m_axis_tvalid = out_valid_reg && !flush_reg;
+
+// while flushing, busy until the FIFO and the output register are empty: a beat taken on the last
+// edge is in the FIFO's RAM one cycle before its output shows it (busy once fell there and left
+// the beat for the next transfer's consumer: found by formal/kmem_top.sby)
+assign busy = req_left_reg != 0 || pending_reg != 0 || arvalid_reg
+              || (flush_reg && (fifo_valid || landed_reg || out_valid_reg));
 
 // the R channel's rlast is implied by the beat count; one ID
 // verilator lint_off UNUSED
 wire unused = &{1'b0, m_axi_rlast, m_axi_rresp[0], m_axi_rid};
 // verilator lint_on UNUSED
+
+always @(posedge clk) begin
+    if (out_load) begin
+        out_word_reg <= {fifo_last, fifo_user, fifo_data};
+    end
+    // a flush empties it (the beat is dropped, as the FIFO's)
+    if (flush_reg) begin
+        out_valid_reg <= 1'b0;
+    end else if (out_load) begin
+        out_valid_reg <= fifo_valid;
+    end
+    if (rst) begin
+        out_valid_reg <= 1'b0;
+    end
+end
 
 always @(posedge clk) begin
     credit_reg <= credit_reg - (issue ? CW'(len) : {CW{1'b0}}) + CW'(fifo_pop);

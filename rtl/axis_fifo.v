@@ -11,10 +11,11 @@
  * Throughput: one word per clock in and out at the same time, no bubbles.
  * Latency: a word accepted on clock edge t is on m_axis at edge t + 2.
  * Pointers are one bit wider than the address: empty when equal, full when
- * only the top bit differs. The empty flag is a register of its own (kept equal
- * to the pointers' comparison; the formal job asserts it), so the RAM's read
- * enable is one gate from registers: in a block RAM it is the port's clock
- * enable, at the end of a long route. A read and a write never address the
+ * only the top bit differs. The empty and full flags are registers of their own
+ * (kept equal to the pointers' comparisons; the formal job asserts both), so
+ * the RAM's read and write enables are one gate from registers: in a block RAM
+ * they are the ports' clock and write enables, at the end of a long route, and
+ * s_axis_tready is a register. A read and a write never address the
  * same word in one cycle (a read needs a word there, a write a free one; the
  * formal job asserts it), so the RAM carries no_rw_check: synthesis need not
  * add the bypass that models a collision, which would put a multiplexer after
@@ -66,15 +67,17 @@ end
 (* no_rw_check *) reg [WORD_WIDTH-1:0] mem [0:DEPTH-1];
 
 reg [ADDR_WIDTH:0] wr_ptr_reg;
+reg [ADDR_WIDTH:0] wr_ptr_next_reg;  // wr_ptr_reg + 1
 reg [ADDR_WIDTH:0] rd_ptr_reg;
 reg [ADDR_WIDTH:0] rd_ptr_next_reg;  // rd_ptr_reg + 1
 reg                empty_reg;        // wr_ptr_reg == rd_ptr_reg
+reg                full_reg;         // wr_ptr_reg == rd_ptr_reg + DEPTH
 
 reg [WORD_WIDTH-1:0] m_word_reg;
 reg                  m_valid_reg;
 
 wire empty = empty_reg;
-wire full = wr_ptr_reg == {~rd_ptr_reg[ADDR_WIDTH], rd_ptr_reg[ADDR_WIDTH-1:0]};
+wire full = full_reg;
 
 wire write = s_axis_tvalid && !full;
 // move a word from RAM to the output register when it is empty or being taken
@@ -88,7 +91,8 @@ assign m_axis_tvalid = m_valid_reg;
 always @(posedge clk) begin
     if (write) begin
         mem[wr_ptr_reg[ADDR_WIDTH-1:0]] <= {s_axis_tlast, s_axis_tdata};
-        wr_ptr_reg <= wr_ptr_reg + 1'b1;
+        wr_ptr_reg <= wr_ptr_next_reg;
+        wr_ptr_next_reg <= wr_ptr_next_reg + 1'b1;
     end
 
     if (read) begin
@@ -107,12 +111,21 @@ always @(posedge clk) begin
     end else if (read) begin
         empty_reg <= wr_ptr_reg == rd_ptr_next_reg;
     end
+    // full after this edge: a read leaves a free word; a write alone fills the RAM when it takes
+    // the last free word (the write pointer then DEPTH ahead of the read pointer)
+    if (read) begin
+        full_reg <= 1'b0;
+    end else if (write) begin
+        full_reg <= wr_ptr_next_reg == {~rd_ptr_reg[ADDR_WIDTH], rd_ptr_reg[ADDR_WIDTH-1:0]};
+    end
 
     if (rst) begin
         wr_ptr_reg <= {ADDR_WIDTH+1{1'b0}};
+        wr_ptr_next_reg <= (ADDR_WIDTH+1)'(1);
         rd_ptr_reg <= {ADDR_WIDTH+1{1'b0}};
         rd_ptr_next_reg <= (ADDR_WIDTH+1)'(1);
         empty_reg <= 1'b1;
+        full_reg <= 1'b0;
         m_valid_reg <= 1'b0;
     end
 end
@@ -125,9 +138,11 @@ assign f_words = (ADDR_WIDTH+2)'(f_ram_words) + (ADDR_WIDTH+2)'(m_valid_reg);
 always @(*) begin
     if (!rst) begin
         assert(f_ram_words <= (ADDR_WIDTH+1)'(DEPTH));  // the pointers never overrun
-        // the registered flag and pointer are what they stand for
+        // the registered flags and pointers are what they stand for
         assert(empty_reg == (wr_ptr_reg == rd_ptr_reg));
+        assert(full_reg == (wr_ptr_reg == {~rd_ptr_reg[ADDR_WIDTH], rd_ptr_reg[ADDR_WIDTH-1:0]}));
         assert(rd_ptr_next_reg == rd_ptr_reg + 1'b1);
+        assert(wr_ptr_next_reg == wr_ptr_reg + 1'b1);
         // no read-write collision (the RAM's no_rw_check)
         assert(!(read && write && rd_ptr_reg[ADDR_WIDTH-1:0] == wr_ptr_reg[ADDR_WIDTH-1:0]));
     end

@@ -7,7 +7,10 @@
  * offsets and fields from rtl/kmem_regs.vh, generated from rtl/kmem_regs.rdl).
  *
  * One read and one write in flight; a write needs AW and W (taken in the same
- * cycle), wstrb selects bytes. Responses:
+ * cycle), wstrb selects bytes. A write taken is held a cycle with its offset
+ * decoded (one flag per register) and applied in the next, when its response
+ * is decided: no offset compare sits in front of a register's enable.
+ * Responses:
  *   OKAY    done;
  *   SLVERR  a write to a read-only register, or any write except to STATUS
  *           while a pass is busy (the register keeps its value and
@@ -131,13 +134,53 @@ assign irq = done_reg && irq_en_reg;
 wire busy_now = busy || start_reg;
 
 // ---------------------------------------------------------------- write channel
-wire wr = s_axil_awvalid && s_axil_wvalid && !bvalid_reg;
+// the writable registers, one select flag each, in this order
+localparam W_CTRL = 0, W_N = 1, W_K = 2, W_G_SHIFT = 3, W_A_SHIFT = 4, W_KM_SHIFT = 5, W_PTS_LO = 6,
+           W_PTS_HI = 7, W_PAR_LO = 8, W_PAR_HI = 9, W_STAT_LO = 10, W_STAT_HI = 11, W_REGS = 12;
+
+function [W_REGS-1:0] cfg_select;  // the configuration register at an offset (none: 0)
+    input [REGS_ADDR_WIDTH-1:0] a;
+    begin
+        cfg_select = {W_REGS{1'b0}};
+        case (a)
+            REG_CTRL: cfg_select[W_CTRL] = 1'b1;
+            REG_N: cfg_select[W_N] = 1'b1;
+            REG_K: cfg_select[W_K] = 1'b1;
+            REG_G_SHIFT: cfg_select[W_G_SHIFT] = 1'b1;
+            REG_A_SHIFT: cfg_select[W_A_SHIFT] = 1'b1;
+            REG_KM_SHIFT: cfg_select[W_KM_SHIFT] = 1'b1;
+            REG_PTS_LO: cfg_select[W_PTS_LO] = 1'b1;
+            REG_PTS_HI: cfg_select[W_PTS_HI] = 1'b1;
+            REG_PAR_LO: cfg_select[W_PAR_LO] = 1'b1;
+            REG_PAR_HI: cfg_select[W_PAR_HI] = 1'b1;
+            REG_STAT_LO: cfg_select[W_STAT_LO] = 1'b1;
+            REG_STAT_HI: cfg_select[W_STAT_HI] = 1'b1;
+            default: ;
+        endcase
+    end
+endfunction
+
+function read_only;
+    input [REGS_ADDR_WIDTH-1:0] a;
+    case (a)
+        REG_ID, REG_VERSION, REG_CONFIG0, REG_CONFIG1, REG_CYCLES, REG_DROPPED: read_only = 1'b1;
+        default: read_only = 1'b0;
+    endcase
+endfunction
+
+// the write taken, held one cycle (req_valid_reg) with its offset decoded
+reg req_valid_reg;
+reg [W_REGS-1:0] req_sel_reg;
+reg req_cfg_reg, req_status_reg, req_ro_reg;  // a configuration register, STATUS, read-only
+reg [31:0] req_data_reg;
+reg [3:0] req_strb_reg;
+
+wire wr = s_axil_awvalid && s_axil_wvalid && !req_valid_reg && !bvalid_reg;
 assign s_axil_awready = wr;
 assign s_axil_wready = wr;
 assign s_axil_bvalid = bvalid_reg;
 assign s_axil_bresp = bresp_reg;
 
-wire [31:0] wmask = {{8{s_axil_wstrb[3]}}, {8{s_axil_wstrb[2]}}, {8{s_axil_wstrb[1]}}, {8{s_axil_wstrb[0]}}};
 wire [REGS_ADDR_WIDTH-1:0] waddr = {s_axil_awaddr[REGS_ADDR_WIDTH-1:2], 2'b00};
 
 function [31:0] merge;
@@ -145,60 +188,60 @@ function [31:0] merge;
     merge = (old & ~mask) | (data & mask);
 endfunction
 
-reg [1:0] wresp;
-always @* begin
-    case (waddr)
-        REG_CTRL, REG_N, REG_K, REG_G_SHIFT, REG_A_SHIFT, REG_KM_SHIFT, REG_PTS_LO, REG_PTS_HI,
-        REG_PAR_LO, REG_PAR_HI, REG_STAT_LO, REG_STAT_HI: wresp = busy_now ? RESP_SLVERR : RESP_OKAY;
-        REG_STATUS: wresp = RESP_OKAY;
-        REG_ID, REG_VERSION, REG_CONFIG0, REG_CONFIG1, REG_CYCLES, REG_DROPPED: wresp = RESP_SLVERR;
-        default: wresp = RESP_DECERR;
-    endcase
-end
-
-wire wr_ok = wr && wresp == RESP_OKAY;
-wire [31:0] wd = s_axil_wdata & wmask;
+// the held write is applied (app) with the response decided now, busy as it is in this cycle
+wire app = req_valid_reg;
+wire [31:0] wmask = {{8{req_strb_reg[3]}}, {8{req_strb_reg[2]}}, {8{req_strb_reg[1]}}, {8{req_strb_reg[0]}}};
+wire [1:0] wresp = req_status_reg ? RESP_OKAY
+                 : req_cfg_reg ? (busy_now ? RESP_SLVERR : RESP_OKAY)
+                 : req_ro_reg ? RESP_SLVERR : RESP_DECERR;
+wire cfg_ok = app && !busy_now;  // a configuration write applies (its select says which)
+wire [31:0] wd = req_data_reg & wmask;
 
 always @(posedge clk) begin
     start_reg <= 1'b0;
 
     if (wr) begin
+        req_sel_reg <= cfg_select(waddr);
+        req_cfg_reg <= cfg_select(waddr) != {W_REGS{1'b0}};
+        req_status_reg <= waddr == REG_STATUS;
+        req_ro_reg <= read_only(waddr);
+        req_data_reg <= s_axil_wdata;
+        req_strb_reg <= s_axil_wstrb;
+    end
+    req_valid_reg <= wr;
+
+    if (app) begin
         bvalid_reg <= 1'b1;
         bresp_reg <= wresp;
     end else if (s_axil_bready) begin
         bvalid_reg <= 1'b0;
     end
 
-    if (wr_ok) begin
-        case (waddr)
-            REG_CTRL: begin
-                if (s_axil_wstrb[0]) begin
-                    start_reg <= s_axil_wdata[CTRL_START];
-                    alg_reg <= s_axil_wdata[CTRL_ALG];
-                    irq_en_reg <= s_axil_wdata[CTRL_IRQ_EN];
-                end
-            end
-            REG_N: n_reg <= merge(n_reg, s_axil_wdata, wmask);
-            REG_K: k_reg <= 16'(merge({16'd0, k_reg}, s_axil_wdata, wmask));
-            REG_G_SHIFT: g_shift_reg <= 6'(merge({26'd0, g_shift_reg}, s_axil_wdata, wmask));
-            REG_A_SHIFT: a_shift_reg <= 6'(merge({26'd0, a_shift_reg}, s_axil_wdata, wmask));
-            REG_KM_SHIFT: km_shift_reg <= 6'(merge({26'd0, km_shift_reg}, s_axil_wdata, wmask));
-            REG_PTS_LO: pts_lo_reg <= merge(pts_lo_reg, s_axil_wdata, wmask);
-            REG_PTS_HI: pts_hi_reg <= merge(pts_hi_reg, s_axil_wdata, wmask);
-            REG_PAR_LO: par_lo_reg <= merge(par_lo_reg, s_axil_wdata, wmask);
-            REG_PAR_HI: par_hi_reg <= merge(par_hi_reg, s_axil_wdata, wmask);
-            REG_STAT_LO: stat_lo_reg <= merge(stat_lo_reg, s_axil_wdata, wmask);
-            REG_STAT_HI: stat_hi_reg <= merge(stat_hi_reg, s_axil_wdata, wmask);
-            default: ;
-        endcase
+    if (cfg_ok) begin
+        if (req_sel_reg[W_CTRL] && req_strb_reg[0]) begin
+            start_reg <= req_data_reg[CTRL_START];
+            alg_reg <= req_data_reg[CTRL_ALG];
+            irq_en_reg <= req_data_reg[CTRL_IRQ_EN];
+        end
+        if (req_sel_reg[W_N]) n_reg <= merge(n_reg, req_data_reg, wmask);
+        if (req_sel_reg[W_K]) k_reg <= 16'(merge({16'd0, k_reg}, req_data_reg, wmask));
+        if (req_sel_reg[W_G_SHIFT]) g_shift_reg <= 6'(merge({26'd0, g_shift_reg}, req_data_reg, wmask));
+        if (req_sel_reg[W_A_SHIFT]) a_shift_reg <= 6'(merge({26'd0, a_shift_reg}, req_data_reg, wmask));
+        if (req_sel_reg[W_KM_SHIFT]) km_shift_reg <= 6'(merge({26'd0, km_shift_reg}, req_data_reg, wmask));
+        if (req_sel_reg[W_PTS_LO]) pts_lo_reg <= merge(pts_lo_reg, req_data_reg, wmask);
+        if (req_sel_reg[W_PTS_HI]) pts_hi_reg <= merge(pts_hi_reg, req_data_reg, wmask);
+        if (req_sel_reg[W_PAR_LO]) par_lo_reg <= merge(par_lo_reg, req_data_reg, wmask);
+        if (req_sel_reg[W_PAR_HI]) par_hi_reg <= merge(par_hi_reg, req_data_reg, wmask);
+        if (req_sel_reg[W_STAT_LO]) stat_lo_reg <= merge(stat_lo_reg, req_data_reg, wmask);
+        if (req_sel_reg[W_STAT_HI]) stat_hi_reg <= merge(stat_hi_reg, req_data_reg, wmask);
     end
 
     // STATUS: write 1 to clear DONE and REFUSED
-    if (wr_ok && waddr == REG_STATUS) begin
+    if (app && req_status_reg) begin
         if (wd[STATUS_DONE]) done_reg <= 1'b0;
         if (wd[STATUS_REFUSED]) refused_reg <= 1'b0;
     end
-    if (wr && wresp == RESP_SLVERR && busy_now && waddr != REG_STATUS) begin
+    if (app && wresp == RESP_SLVERR && busy_now) begin
         refused_reg <= 1'b1;
     end
 
@@ -217,6 +260,7 @@ always @(posedge clk) begin
 
     if (rst) begin
         start_reg <= 1'b0;
+        req_valid_reg <= 1'b0;
         bvalid_reg <= 1'b0;
         bresp_reg <= RESP_OKAY;
         alg_reg <= 1'b0;

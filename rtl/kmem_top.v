@@ -432,13 +432,27 @@ kmem_core #(
 );
 
 // ---------------------------------------------------------------- statistics writer
+// behind a register slice: the writer's TREADY (its burst and beat bookkeeping) would otherwise
+// reach into CollectStat's readout, whose emit it gates, and its TVALID into the writer; the slice
+// registers both directions (one cycle more on the block, none per word)
+wire [63:0] wr_data;
+wire wr_last, wr_valid, wr_ready;
+
+axis_register #(
+    .DATA_WIDTH(64)
+) stat_slice_inst (
+    .clk(clk), .rst(dp_rst),
+    .s_axis_tdata(core_data), .s_axis_tlast(core_last), .s_axis_tvalid(core_valid), .s_axis_tready(core_ready),
+    .m_axis_tdata(wr_data), .m_axis_tlast(wr_last), .m_axis_tvalid(wr_valid), .m_axis_tready(wr_ready)
+);
+
 stat_writer #(
     .DATA_WIDTH(DATA_WIDTH), .ADDR_WIDTH(ADDR_WIDTH), .ID_WIDTH(ID_WIDTH), .LEN_WIDTH(SLW),
     .MAX_BURST_LEN(MAX_BURST_LEN)
 ) stat_writer_inst (
     .clk(clk), .rst(dp_rst),
     .start(wr_start), .addr(stat_addr[ADDR_WIDTH-1:0]), .beats(stat_beats), .busy(wr_busy), .err(wr_err),
-    .s_axis_tdata(core_data), .s_axis_tlast(core_last), .s_axis_tvalid(core_valid), .s_axis_tready(core_ready),
+    .s_axis_tdata(wr_data), .s_axis_tlast(wr_last), .s_axis_tvalid(wr_valid), .s_axis_tready(wr_ready),
     .m_axi_awid(m_axi_awid), .m_axi_awaddr(m_axi_awaddr), .m_axi_awlen(m_axi_awlen), .m_axi_awsize(m_axi_awsize),
     .m_axi_awburst(m_axi_awburst), .m_axi_awvalid(m_axi_awvalid), .m_axi_awready(m_axi_awready),
     .m_axi_wdata(m_axi_wdata), .m_axi_wstrb(m_axi_wstrb), .m_axi_wlast(m_axi_wlast),

@@ -14,7 +14,8 @@
  * up to 64 bytes), and the address must be aligned to the beat.
  * `err` (sticky, cleared by start) is set by a SLVERR/DECERR write response;
  * the rest of the block is still written, so the pass ends normally and no write
- * leaves the block. busy is high from start until the last response.
+ * leaves the block. busy is high from start until the cycle after the last
+ * response.
  * start is honoured only while !busy. Input tlast is not needed (the count is).
  */
 module stat_writer #
@@ -123,12 +124,16 @@ reg wlast_reg, wvalid_reg;
 reg [BLW-1:0] w_len_reg;
 reg w_len_fresh_reg;
 wire [BLW-1:0] w_len = w_len_reg;
+// w_left_reg != 0 and w_burst_reg != 0, kept in registers of their own (set with the counts, from
+// the values they take): the input's TREADY is then two gates from registers, not a compare of
+// both counts in front of the take
+reg w_left_nz_reg, w_burst_nz_reg;
 
 wire beat_done = WPB == 1 || lane_reg == LW'(WPB - 1);
 wire w_free = !wvalid_reg || m_axi_wready;
-wire active = w_left_reg != 0 || w_burst_reg != 0;
+wire active = w_left_nz_reg || w_burst_nz_reg;
 // a beat that starts a burst needs its length
-assign s_axis_tready = active && (!beat_done || (w_free && (w_burst_reg != 0 || w_len_fresh_reg)));
+assign s_axis_tready = active && (!beat_done || (w_free && (w_burst_nz_reg || w_len_fresh_reg)));
 wire take = s_axis_tvalid && s_axis_tready;
 wire emit = take && beat_done;
 
@@ -142,7 +147,12 @@ reg [LEN_WIDTH-1:0] b_pending_reg;  // bursts issued, response not yet received
 reg err_reg;
 assign m_axi_bready = 1'b1;
 assign err = err_reg;
-assign busy = aw_left_reg != 0 || awvalid_reg || active || wvalid_reg || b_pending_reg != 0;
+// busy comes from a register, set by the start and cleared the cycle after the transfer's last
+// response (busy_now, the condition itself, is one cycle ahead of it and never high without it):
+// the start's acceptance, which every count's load depends on, is then one gate from registers
+wire busy_now = aw_left_reg != 0 || awvalid_reg || active || wvalid_reg || b_pending_reg != 0;
+reg busy_reg;
+assign busy = busy_reg;
 
 // verilator lint_off UNUSED
 wire unused = &{1'b0, s_axis_tlast, m_axi_bresp[0], m_axi_bid};
@@ -173,9 +183,10 @@ generate
     end
 endgenerate
 
-wire accept_start = start && !busy;
+wire accept_start = start && !busy_reg;
 
 always @(posedge clk) begin
+    busy_reg <= accept_start || busy_now;
     aw_len_reg <= burst_len(aw_addr_reg[11:BSH], aw_left_reg);
     aw_len_fresh_reg <= !(aw_issue || accept_start);
     w_len_reg <= burst_len(w_addr_reg[11:BSH], w_left_reg);
@@ -206,11 +217,14 @@ always @(posedge clk) begin
         if (w_burst_reg == 0) begin
             wlast_reg <= w_len == 1;
             w_burst_reg <= w_len - 1'b1;
+            w_burst_nz_reg <= w_len != 1;
             w_addr_reg <= w_addr_reg + (ADDR_WIDTH'(w_len) << BSH);
             w_left_reg <= w_left_reg - LEN_WIDTH'(w_len);
+            w_left_nz_reg <= w_left_reg != LEN_WIDTH'(w_len);
         end else begin
             wlast_reg <= w_burst_reg == 1;
             w_burst_reg <= w_burst_reg - 1'b1;
+            w_burst_nz_reg <= w_burst_reg != 1;
         end
     end else if (m_axi_wready) begin
         wvalid_reg <= 1'b0;
@@ -221,7 +235,9 @@ always @(posedge clk) begin
         aw_left_reg <= beats;
         w_addr_reg <= addr;
         w_left_reg <= beats;
+        w_left_nz_reg <= beats != 0;
         w_burst_reg <= {BLW{1'b0}};
+        w_burst_nz_reg <= 1'b0;
         lane_reg <= {LW{1'b0}};
         err_reg <= 1'b0;
     end
@@ -230,9 +246,12 @@ always @(posedge clk) begin
         aw_left_reg <= {LEN_WIDTH{1'b0}};
         awvalid_reg <= 1'b0;
         w_left_reg <= {LEN_WIDTH{1'b0}};
+        w_left_nz_reg <= 1'b0;
         w_burst_reg <= {BLW{1'b0}};
+        w_burst_nz_reg <= 1'b0;
         lane_reg <= {LW{1'b0}};
         wvalid_reg <= 1'b0;
+        busy_reg <= 1'b0;
         wlast_reg <= 1'b0;
         b_pending_reg <= {LEN_WIDTH{1'b0}};
         err_reg <= 1'b0;

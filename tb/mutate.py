@@ -25,7 +25,7 @@ def icarus(tb: str) -> list[str]:
 
 MUTATIONS = [
     ("refused writes accepted", "rtl/kmem_regs.v",
-     "wresp = busy_now ? RESP_SLVERR : RESP_OKAY;", "wresp = RESP_OKAY;", TOP),
+     "wire cfg_ok = app && !busy_now;", "wire cfg_ok = app;", TOP),
     ("x and z swapped", "rtl/point_unpack.v",
      "{rec[2*8*EB +: BW_Z], rec[8*EB +: BW_Z], rec[0 +: BW_Z]}",
      "{rec[0 +: BW_Z], rec[8*EB +: BW_Z], rec[2*8*EB +: BW_Z]}", TOP),
@@ -38,6 +38,10 @@ MUTATIONS = [
     ("DROPPED from the wrong word", "rtl/kmem_top.v",
      "if (word_cnt_reg == {1'b0, k_active, 3'b000}) begin", "if (word_cnt_reg == {1'b0, k_active, 3'b001}) begin",
      TOP),
+    ("read beats overwritten while the consumer stalls", "rtl/axi_rd_dma.v",
+     "assign out_load = !out_valid_reg || m_axis_tready;", "assign out_load = 1'b1;", icarus("tb/axi_rd_dma")),
+    ("statistics slice never parks a word", "rtl/axis_register.v",
+     "            store_input_to_temp = 1'b1;", "            store_input_to_temp = 1'b0;", TOP),
     # the datapath: the phi ROMs, their sharing and the index clamp, the CollectStat readout
     ("readout tree selects the wrong half", "rtl/collect_stat.v",
      "cand[q] = rec_i[lv] ? cand[2*q+1] : cand[2*q];", "cand[q] = rec_i[lv] ? cand[2*q] : cand[2*q+1];",
@@ -84,7 +88,7 @@ MUTATIONS = [
     ("a PE's G_SHIFT copy not taken at its parameter write", "rtl/calprob_pe.v",
      "        g_shift_reg <= g_shift;", "        g_shift_reg <= 6'd0;", icarus("tb/calprob")),
     ("A_SHIFT register never written", "rtl/kmem_regs.v",
-     "REG_A_SHIFT: a_shift_reg <= 6'(merge({26'd0, a_shift_reg}, s_axil_wdata, wmask));", "",
+     "if (req_sel_reg[W_A_SHIFT]) a_shift_reg <= 6'(merge({26'd0, a_shift_reg}, req_data_reg, wmask));", "",
      icarus("tb/kmem_regs")),
 ]
 

@@ -253,7 +253,7 @@ async def run_test_throughput(dut):
         dut._log.info("alg=%d: N=%d K=%d: CYCLES=%d, START-to-irq %d edges, bound %d", alg, n, k_max, cycles,
                       edges, bound)
         assert cycles <= bound, f"CYCLES {cycles} > bound {bound}"
-        assert 0 <= edges - cycles <= 4, f"CYCLES {cycles} does not cover START..irq ({edges} edges)"
+        assert 0 <= edges - cycles <= 5, f"CYCLES {cycles} does not cover START..irq ({edges} edges)"
         st = tb.read_stats(k_max)
         assert_stats_equal(st, model_stats(tb.pr, z, fp, alg), "throughput pass")
         fcov.sample_pass(tb.pr, z, fp, alg, k_max, st, st.dropped)  # this pass bypasses run_pass
