@@ -188,6 +188,8 @@ always @(*) begin
         assert(!f_base[ADDR_WIDTH] && f_end == f_base + ((ADDR_WIDTH+1)'(f_beats) << BSH));
         assert(f_end <= (ADDR_WIDTH+1)'(1) << ADDR_WIDTH);
         assert(f_next + f_ar_bytes == f_base + ((ADDR_WIDTH+1)'(f_requested) << BSH));
+        // busy (a register) covers the condition it stands for
+        assert(busy_reg || !busy_now);
         // the credit: FIFO slots neither filled nor reserved, so reserved + filled + free = depth
         assert(32'(credit_reg) + 32'(pending_reg) + 32'(f_fifo_words) == FIFO_DEPTH);
     end
@@ -198,6 +200,6 @@ always @(posedge clk) begin
         cover(f_due > 16'(MAX_BURST_LEN) && f_active);
         cover(f_ar_hs && 13'(m_axi_araddr[11:0]) + 13'(f_len_bytes) == 13'h1000 && m_axi_arlen + 1 < MAX_BURST_LEN);
         cover($past(f_active && busy) && !busy && f_err_seen && !f_cancelled);
-        cover($past(f_active && busy) && !busy && f_cancelled && $past(f_due != 0, 3));
+        cover($past(f_active && busy) && !busy && f_cancelled && $past(f_due != 0, 4));  // 4: busy is a register
     end
 end

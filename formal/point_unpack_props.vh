@@ -102,6 +102,9 @@ always @(*) begin
     if (f_past_valid && !rst && !f_rst_d && f_out_stall_d) begin
         assert(m_axis_tvalid && m_axis_tdata == f_out_data_d && m_axis_tlast == f_out_last_d);  // U2
     end
+    if (f_past_valid && !rst) begin
+        assert(left_nz_reg == (left_reg != 0) && left_one_reg == (left_reg == 1));  // the count's flags
+    end
     if (f_past_valid && !rst && f_active) begin
         // U3: the books (also what makes the induction close)
         assert(f_out + (N_WIDTH+1)'(m_valid_reg) == f_taken);

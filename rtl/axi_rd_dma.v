@@ -142,7 +142,7 @@ wire [BLW-1:0] len = len_reg;
 
 wire issue = len_fresh_reg && !flush_reg && req_left_reg != 0 && (!arvalid_reg || m_axi_arready)
              && credit_reg >= CW'(len);
-wire accept_start = start && !busy && !cancel;
+wire accept_start = start && !busy_reg && !cancel;
 
 // ---------------------------------------------------------------- R into the FIFO
 wire fifo_in_ready;
@@ -186,11 +186,18 @@ assign m_axis_tuser = out_word_reg[DATA_WIDTH];
 assign m_axis_tlast = out_word_reg[DATA_WIDTH+1];
 assign m_axis_tvalid = out_valid_reg && !flush_reg;
 
-// while flushing, busy until the FIFO and the output register are empty: a beat taken on the last
-// edge is in the FIFO's RAM one cycle before its output shows it (busy once fell there and left
-// the beat for the next transfer's consumer: found by formal/kmem_top.sby)
-assign busy = req_left_reg != 0 || pending_reg != 0 || arvalid_reg
-              || (flush_reg && (fifo_valid || landed_reg || out_valid_reg));
+// while flushing, busy until the FIFO is empty: a beat taken on the last edge is in the FIFO's RAM
+// one cycle before its output shows it (busy once fell there and left the beat for the next
+// transfer's consumer: found by formal/kmem_top.sby). The output register is emptied in the
+// flush's first cycle, which busy covers (a cancel sets it).
+// busy comes from a register, set by the start or a cancel (a flush of beats left in the FIFO) and
+// cleared the cycle after busy_now (the condition itself) falls, so it is high whenever busy_now is: the consumer's control (the
+// sequencer's parameter-to-points step, which starts point_unpack) and the start's acceptance are
+// one gate from registers, not behind the counts' zero tests
+wire busy_now = req_left_reg != 0 || pending_reg != 0 || arvalid_reg
+                || (flush_reg && (fifo_valid || landed_reg));
+reg busy_reg;
+assign busy = busy_reg;
 
 // the R channel's rlast is implied by the beat count; one ID
 // verilator lint_off UNUSED
@@ -237,9 +244,10 @@ always @(posedge clk) begin
     if (cancel) begin
         flush_reg <= 1'b1;
         req_left_reg <= {LEN_WIDTH{1'b0}};
-    end else if (flush_reg && !busy) begin
+    end else if (flush_reg && !busy_now) begin
         flush_reg <= 1'b0;
     end
+    busy_reg <= accept_start || cancel || busy_now;  // the two ways busy_now can rise
 
     len_reg <= len_next;
     len_fresh_reg <= !(issue || accept_start || cancel);
@@ -260,6 +268,7 @@ always @(posedge clk) begin
         credit_reg <= CW'(FIFO_DEPTH);
         arvalid_reg <= 1'b0;
         flush_reg <= 1'b0;
+        busy_reg <= 1'b0;
         landed_reg <= 1'b0;
         err_reg <= 1'b0;
         len_fresh_reg <= 1'b0;

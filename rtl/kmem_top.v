@@ -363,8 +363,13 @@ always @(posedge clk) begin
 end
 
 // ---------------------------------------------------------------- GetData: AXI4 reads
-wire [DATA_WIDTH-1:0] beat_data;
-wire beat_user_unused, beat_last_unused, beat_valid, beat_ready;
+// The read engine's beats reach param_load and point_unpack through a register slice: their
+// TREADY (a record or point count's lane logic, chosen by the state) then ends at the slice's
+// registers, not at the read FIFO's RAM enable and pointers. dp_rst clears it with them (S_ABORT),
+// so a cancelled pass leaves no beat in it.
+wire [DATA_WIDTH-1:0] dma_data, beat_data;
+wire dma_user_unused, dma_last, dma_valid, dma_ready;
+wire beat_last_unused, beat_valid, beat_ready;
 wire pl_ready, up_ready;
 assign beat_ready = state_reg == S_PARAM ? pl_ready : up_ready;
 
@@ -375,12 +380,21 @@ axi_rd_dma #(
 ) rd_inst (
     .clk(clk), .rst(rst),
     .start(dma_start), .addr(dma_addr), .beats(dma_beats), .cancel(dma_cancel), .busy(dma_busy), .err(dma_err),
-    .m_axis_tdata(beat_data), .m_axis_tuser(beat_user_unused), .m_axis_tlast(beat_last_unused),
-    .m_axis_tvalid(beat_valid), .m_axis_tready(beat_ready),
+    .m_axis_tdata(dma_data), .m_axis_tuser(dma_user_unused), .m_axis_tlast(dma_last),
+    .m_axis_tvalid(dma_valid), .m_axis_tready(dma_ready),
     .m_axi_arid(m_axi_arid), .m_axi_araddr(m_axi_araddr), .m_axi_arlen(m_axi_arlen), .m_axi_arsize(m_axi_arsize),
     .m_axi_arburst(m_axi_arburst), .m_axi_arvalid(m_axi_arvalid), .m_axi_arready(m_axi_arready),
     .m_axi_rid(m_axi_rid), .m_axi_rdata(m_axi_rdata), .m_axi_rresp(m_axi_rresp), .m_axi_rlast(m_axi_rlast),
     .m_axi_rvalid(m_axi_rvalid), .m_axi_rready(m_axi_rready)
+);
+
+axis_register #(
+    .DATA_WIDTH(DATA_WIDTH)
+) beat_slice_inst (
+    .clk(clk), .rst(dp_rst),
+    .s_axis_tdata(dma_data), .s_axis_tlast(dma_last), .s_axis_tvalid(dma_valid), .s_axis_tready(dma_ready),
+    .m_axis_tdata(beat_data), .m_axis_tlast(beat_last_unused), .m_axis_tvalid(beat_valid),
+    .m_axis_tready(beat_ready)
 );
 
 assign m_axi_arlock = 1'b0;
@@ -485,7 +499,7 @@ end
 `endif
 
 // verilator lint_off UNUSED
-wire unused = &{1'b0, beat_user_unused, beat_last_unused, up_busy, n_cfg, k_cfg,
+wire unused = &{1'b0, dma_user_unused, beat_last_unused, up_busy, n_cfg, k_cfg,
                 pts_addr, par_addr, stat_addr};
 // verilator lint_on UNUSED
 

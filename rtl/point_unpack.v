@@ -65,25 +65,30 @@ reg [N_WIDTH-1:0] left_reg;
 reg [LW-1:0] lane_reg;
 reg [3*BW_Z-1:0] m_data_reg;
 reg m_last_reg, m_valid_reg;
+// left_reg != 0 and left_reg == 1, kept in registers of their own (set with the count, from the
+// value it takes): TREADY, which GetData's beat path waits on, is not behind the count's compares
+reg left_nz_reg, left_one_reg;
 
 wire advance = !m_valid_reg || m_axis_tready;
-wire lane_last = PPB == 1 || lane_reg == LW'(PPB - 1) || left_reg == 1;
-wire take = advance && left_reg != 0 && s_axis_tvalid;
+wire lane_last = PPB == 1 || lane_reg == LW'(PPB - 1) || left_one_reg;
+wire take = advance && left_nz_reg && s_axis_tvalid;
 
-assign s_axis_tready = advance && left_reg != 0 && lane_last;
+assign s_axis_tready = advance && left_nz_reg && lane_last;
 assign m_axis_tdata = m_data_reg;
 assign m_axis_tlast = m_last_reg;
 assign m_axis_tvalid = m_valid_reg;
-assign busy = left_reg != 0 || m_valid_reg;
+assign busy = left_nz_reg || m_valid_reg;
 
 wire [RW-1:0] rec = s_axis_tdata[lane_reg * RW +: RW];
 
 always @(posedge clk) begin
     if (take) begin
         m_data_reg <= {rec[2*8*EB +: BW_Z], rec[8*EB +: BW_Z], rec[0 +: BW_Z]};
-        m_last_reg <= left_reg == 1;
+        m_last_reg <= left_one_reg;
         m_valid_reg <= 1'b1;
         left_reg <= left_reg - 1'b1;
+        left_nz_reg <= !left_one_reg;
+        left_one_reg <= left_reg == 2;
         lane_reg <= lane_last ? {LW{1'b0}} : lane_reg + 1'b1;
     end else if (m_axis_tready) begin
         m_valid_reg <= 1'b0;
@@ -91,11 +96,15 @@ always @(posedge clk) begin
 
     if (start && !busy) begin
         left_reg <= n;
+        left_nz_reg <= n != 0;
+        left_one_reg <= n == 1;
         lane_reg <= {LW{1'b0}};
     end
 
     if (rst) begin
         left_reg <= {N_WIDTH{1'b0}};
+        left_nz_reg <= 1'b0;
+        left_one_reg <= 1'b0;
         lane_reg <= {LW{1'b0}};
         m_valid_reg <= 1'b0;
         m_last_reg <= 1'b0;
