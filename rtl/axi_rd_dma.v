@@ -18,10 +18,10 @@
  * (cleared by start).
  * cancel: stop requesting, drop every beat still due and every beat in the FIFO
  * and its output register (the output stays idle) and go idle once all
- * requested beats have arrived and been dropped. busy is high from start until
- * the last beat has arrived (normal) or all are dropped (cancel: the FIFO and
- * the output register are then empty); they may still hold beats for the
- * consumer when busy falls in normal operation.
+ * requested beats have arrived and been dropped. busy (a register) is high from
+ * the cycle after start until the cycle after the last beat has arrived (normal)
+ * or all are dropped (cancel: the FIFO and the output register are then empty);
+ * they may still hold beats for the consumer when busy falls in normal operation.
  * start is honoured only while !busy and not in a cycle with cancel.
  */
 module axi_rd_dma #
@@ -190,10 +190,11 @@ assign m_axis_tvalid = out_valid_reg && !flush_reg;
 // one cycle before its output shows it (busy once fell there and left the beat for the next
 // transfer's consumer: found by formal/kmem_top.sby). The output register is emptied in the
 // flush's first cycle, which busy covers (a cancel sets it).
-// busy comes from a register, set by the start or a cancel (a flush of beats left in the FIFO) and
-// cleared the cycle after busy_now (the condition itself) falls, so it is high whenever busy_now is: the consumer's control (the
-// sequencer's parameter-to-points step, which starts point_unpack) and the start's acceptance are
-// one gate from registers, not behind the counts' zero tests
+// busy comes from a register, set by the start or a cancel (a flush of beats left in the FIFO)
+// and cleared the cycle after busy_now (the condition itself) falls, so it is high whenever
+// busy_now is: the consumer's control (the sequencer's parameter-to-points step, which starts
+// point_unpack) and the start's acceptance are one gate from registers, not behind the counts'
+// zero tests
 wire busy_now = req_left_reg != 0 || pending_reg != 0 || arvalid_reg
                 || (flush_reg && (fifo_valid || landed_reg));
 reg busy_reg;
