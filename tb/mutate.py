@@ -40,7 +40,7 @@ MUTATIONS = [
      TOP),
     ("read beats overwritten while the consumer stalls", "rtl/axi_rd_dma.v",
      "assign out_load = !out_valid_reg || m_axis_tready;", "assign out_load = 1'b1;", icarus("tb/axi_rd_dma")),
-    ("statistics slice never parks a word", "rtl/axis_register.v",
+    ("a register slice never parks a word (kmem_top's beat and statistics slices)", "rtl/axis_register.v",
      "            store_input_to_temp = 1'b1;", "            store_input_to_temp = 1'b0;", TOP),
     # the datapath: the phi ROMs, their sharing and the index clamp, the CollectStat readout
     ("readout tree selects the wrong half", "rtl/collect_stat.v",
