@@ -190,6 +190,11 @@ always @(*) begin
         assert(f_next + f_ar_bytes == f_base + ((ADDR_WIDTH+1)'(f_requested) << BSH));
         // busy (a register) covers the condition it stands for
         assert(busy_reg || !busy_now);
+        // the request's flags, a cycle old, are what they stand for whenever a request may go
+        if (len_fresh_reg) begin
+            assert(req_left_nz_reg == (req_left_reg != 0));
+            assert(!credit_ok_reg || credit_reg >= CW'(MAX_BURST_LEN));
+        end
         // the credit: FIFO slots neither filled nor reserved, so reserved + filled + free = depth
         assert(32'(credit_reg) + 32'(pending_reg) + 32'(f_fifo_words) == FIFO_DEPTH);
     end

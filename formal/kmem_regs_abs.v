@@ -10,9 +10,10 @@
  * is tied off), constrained only by what formal/kmem_regs.sby proves of the real
  * register file for every AXI-Lite master:
  *   L5  no configuration register changes in the cycle after one with busy or start;
- *   L7  START is a one-cycle pulse, never in the cycle after reset, only in the cycle
- *       after one with neither busy nor start, and with every configuration register
- *       but CTRL's (ALG, IRQ_EN) unchanged from that cycle.
+ *   L7  START is a one-cycle pulse, never in the two cycles after reset, only in the
+ *       cycle after one with neither busy nor start, and with every configuration register
+ *       but CTRL's (ALG, IRQ_EN) unchanged from the two cycles before (the configuration
+ *       check of kmem_top reads it three register steps late).
  * What the proof then shows holds for every register file that keeps that contract,
  * so for the real one. irq is free: the sequencer never reads it.
  */
@@ -107,27 +108,30 @@ wire [257:0] f_cfg_noctrl = {n, k, g_shift, a_shift, km_shift, pts_addr, par_add
 
 // the previous cycle, in registers, so that the assumptions below are combinational: they then
 // constrain every step of a trace, its last one included
+// (and the one before it: f_*_d2)
 reg f_past_valid = 1'b0;
-reg f_rst_d = 1'b0, f_hold_d = 1'b0, f_alg_d = 1'b0;
-reg [257:0] f_cfg_d = 0;
+reg f_rst_d = 1'b0, f_rst_d2 = 1'b0, f_hold_d = 1'b0, f_alg_d = 1'b0;
+reg [257:0] f_cfg_d = 0, f_cfg_d2 = 0;
 always @(posedge clk) begin
     f_past_valid <= 1'b1;
     f_rst_d <= rst;
+    f_rst_d2 <= f_rst_d;
     f_hold_d <= busy || start;
     f_alg_d <= alg;
     f_cfg_d <= f_cfg_noctrl;
+    f_cfg_d2 <= f_cfg_d;
 end
 
 always @(*) begin
     if (f_past_valid) begin
-        if (f_rst_d) begin
+        if (f_rst_d || f_rst_d2) begin
             assume(!start);                                                             // L7
         end
         if (f_hold_d) begin
             assume(alg == f_alg_d && f_cfg_noctrl == f_cfg_d);                          // L5
         end
-        if (start && !f_rst_d) begin
-            assume(!f_hold_d && f_cfg_noctrl == f_cfg_d);                               // L7
+        if (start && !f_rst_d && !f_rst_d2) begin
+            assume(!f_hold_d && f_cfg_noctrl == f_cfg_d && f_cfg_noctrl == f_cfg_d2);   // L7
         end
     end
 end

@@ -12,7 +12,7 @@
 //   L3 every write is answered exactly once and in order: AW and W are taken
 //      in the same cycle, at most one write is outstanding and it is either
 //      held for the next cycle (then BVALID is low) or answered (BVALID high);
-//      the same for AR and R, without the holding cycle;
+//      the same for AR and R (a read held, then answered with RVALID);
 //   L4 the busy rule: a write other than to STATUS applied while a pass is
 //      busy (or in the cycle START is written) answers SLVERR, sets REFUSED and
 //      changes no configuration register; START then does not pulse; a write
@@ -20,14 +20,17 @@
 //   L5 no configuration register changes while a pass is busy, and START is a
 //      one-cycle pulse;
 //   L6 an unmapped write answers DECERR and changes nothing;
-//   L7 START pulses only in the cycle after a write applied while not busy (never right after
-//      reset), and every configuration register but CTRL's is then as it was in that cycle
-//      (what formal/kmem_regs_abs.v assumes in kmem_top's sequencer proof).
+//   L7 START pulses only in the cycle after a write applied while not busy (never in the two
+//      cycles after reset), and every configuration register but CTRL's is then as it was in
+//      the two cycles before (what formal/kmem_regs_abs.v assumes in kmem_top's sequencer proof).
 // Covers: AW before W, W before AW, a write refused while busy, a read
 // stalled by RREADY, a write taken right after the previous response, START.
 
-reg f_past_valid = 1'b0;
-always @(posedge clk) f_past_valid <= 1'b1;
+reg f_past_valid = 1'b0, f_past2_valid = 1'b0;
+always @(posedge clk) begin
+    f_past_valid <= 1'b1;
+    f_past2_valid <= f_past_valid;
+end
 
 always @(*) begin
     if (!f_past_valid) begin
@@ -78,6 +81,7 @@ always @(posedge clk) begin
         end else if (!rst) begin
             if (start) begin
                 assert(!$past(busy_now) && f_cfg_noctrl == $past(f_cfg_noctrl));       // L7
+                assert(f_past2_valid && !$past(rst, 2) && f_cfg_noctrl == $past(f_cfg_noctrl, 2));
             end
             if ($past(s_axil_bvalid && !s_axil_bready)) begin
                 assert(s_axil_bvalid && s_axil_bresp == $past(s_axil_bresp));           // L2
@@ -116,7 +120,8 @@ always @(*) begin
             assert(32'(req_cfg_reg) + 32'(req_status_reg) + 32'(req_ro_reg) <= 1);
             assert(req_cfg_reg == (req_sel_reg != 0) && $onehot0(req_sel_reg));
         end
-        assert(f_rd_out <= 2'd1 && s_axil_rvalid == (f_rd_out == 2'd1));
+        assert(f_rd_out <= 2'd1 && (s_axil_rvalid || rd_held_reg) == (f_rd_out == 2'd1));
+        assert(!(s_axil_rvalid && rd_held_reg));
     end
 end
 

@@ -11,7 +11,8 @@
 // have been taken; ARREADY, AWREADY, WREADY, RRESP and BRESP free. Reset in the first cycle,
 // free after.
 // Asserted:
-//   S1 BUSY is high exactly when the sequencer is not idle, and its state is a legal one;
+//   S1 BUSY is high exactly when the sequencer is not idle, and its state is a legal one, the
+//      phase flags (in_param_reg, in_points_reg) equal to it;
 //   S2 while idle (DONE given, or never started), nothing is requested on AR, AW or W and nothing
 //      is owed: every beat requested was returned, every burst written was answered;
 //   S3 a pass refused by the configuration check (ERR_CFG) makes no memory access;
@@ -146,6 +147,7 @@ end
 always @(*) begin
     if (f_past_valid && !rst) begin
         assert(busy_reg == (state_reg != S_IDLE));                                       // S1
+        assert(in_param_reg == (state_reg == S_PARAM) && in_points_reg == (state_reg == S_POINTS));
         assert(state_reg <= S_CHECK);
         if (!busy_reg) begin
             assert(!m_axi_arvalid && !m_axi_awvalid && !m_axi_wvalid);                    // S2

@@ -140,8 +140,15 @@ reg [BLW-1:0] len_reg;
 reg len_fresh_reg;
 wire [BLW-1:0] len = len_reg;
 
-wire issue = len_fresh_reg && !flush_reg && req_left_reg != 0 && (!arvalid_reg || m_axi_arready)
-             && credit_reg >= CW'(len);
+// The request's other conditions come from registers set a cycle ahead too, exact or safe
+// whenever len_fresh_reg is high (no request, start or cancel in the cycle before, so neither
+// req_left_reg nor the credit fell since): req_left_nz_reg is req_left_reg != 0; credit_ok_reg
+// says the credit was at least MAX_BURST_LEN (>= len) a cycle ago. A burst then waits for room
+// for the longest burst, not for its own length: the same at full rate, where the FIFO has room.
+reg req_left_nz_reg, credit_ok_reg;
+
+wire issue = len_fresh_reg && !flush_reg && req_left_nz_reg && (!arvalid_reg || m_axi_arready)
+             && credit_ok_reg;
 wire accept_start = start && !busy_reg && !cancel;
 
 // ---------------------------------------------------------------- R into the FIFO
@@ -252,6 +259,8 @@ always @(posedge clk) begin
 
     len_reg <= len_next;
     len_fresh_reg <= !(issue || accept_start || cancel);
+    req_left_nz_reg <= req_left_reg != 0;
+    credit_ok_reg <= credit_reg >= CW'(MAX_BURST_LEN);
 
     // a cancel in the same cycle wins: a start beside it would leave flush set with beats to
     // request, which nothing would ever request (found by formal/axi_rd_dma.sby)
@@ -273,6 +282,8 @@ always @(posedge clk) begin
         landed_reg <= 1'b0;
         err_reg <= 1'b0;
         len_fresh_reg <= 1'b0;
+        req_left_nz_reg <= 1'b0;
+        credit_ok_reg <= 1'b0;
     end
 end
 

@@ -9,7 +9,10 @@
  * One read and one write in flight; a write needs AW and W (taken in the same
  * cycle), wstrb selects bytes. A write taken is held a cycle with its offset
  * decoded (one flag per register) and applied in the next, when its response
- * is decided: no offset compare sits in front of a register's enable.
+ * is decided: no offset compare sits in front of a register's enable. A read
+ * taken is held a cycle likewise (its offset registered) and the register is
+ * read in the next: R is valid two cycles after AR, with the value the register
+ * has in the cycle after AR.
  * Responses:
  *   OKAY    done;
  *   SLVERR  a write to a read-only register, or any write except to STATUS
@@ -285,13 +288,18 @@ always @(posedge clk) begin
 end
 
 // ---------------------------------------------------------------- read channel
-wire rd = s_axil_arvalid && !rvalid_reg;
+// A read taken is held one cycle (its offset in raddr_reg) and answered in the next: the read
+// multiplexer starts at a register, not at the master's ARADDR. R comes two cycles after AR.
+reg rd_held_reg;
+reg [REGS_ADDR_WIDTH-1:0] raddr_reg;
+
+wire rd = s_axil_arvalid && !rd_held_reg && !rvalid_reg;
 assign s_axil_arready = rd;
 assign s_axil_rvalid = rvalid_reg;
 assign s_axil_rresp = rresp_reg;
 assign s_axil_rdata = rdata_reg;
 
-wire [REGS_ADDR_WIDTH-1:0] raddr = {s_axil_araddr[REGS_ADDR_WIDTH-1:2], 2'b00};
+wire [REGS_ADDR_WIDTH-1:0] raddr = raddr_reg;
 
 reg [31:0] rword;
 reg [1:0] rresp;
@@ -349,6 +357,11 @@ end
 
 always @(posedge clk) begin
     if (rd) begin
+        raddr_reg <= {s_axil_araddr[REGS_ADDR_WIDTH-1:2], 2'b00};
+    end
+    rd_held_reg <= rd;
+
+    if (rd_held_reg) begin
         rvalid_reg <= 1'b1;
         rdata_reg <= rword;
         rresp_reg <= rresp;
@@ -357,6 +370,7 @@ always @(posedge clk) begin
     end
 
     if (rst) begin
+        rd_held_reg <= 1'b0;
         rvalid_reg <= 1'b0;
         rresp_reg <= RESP_OKAY;
         rdata_reg <= 32'd0;

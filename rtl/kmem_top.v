@@ -189,62 +189,74 @@ assign irq = reg_irq;
 
 // ---------------------------------------------------------------- configuration check
 // In three register steps, so that no path is longer than one adder or one compare: every cycle,
-// the first registers take each buffer's end address (its base's low ADDR_WIDTH bits plus its
-// size) and the simple tests, the next (cfg_ok_reg) the ends compared with 2^ADDR_WIDTH and all
-// the tests together; S_CHECK, the second cycle after the START pulse, reads it. The
-// configuration registers cannot change from the START write on (kmem_regs refuses writes while
-// busy, and `start` comes a cycle after the write), and the write before START was taken at the
-// latest the cycle before it (one write at a time): with the START write in cycle t, the
-// configuration is final in cycle t, the first registers in t + 1 and cfg_ok_reg in t + 2,
-// the cycle of S_CHECK (start in t + 1, the state moves at its end).
+// the first registers take each buffer's size in bytes and the simple tests, the next each
+// buffer's end address (its base's low ADDR_WIDTH bits plus its size), the last (cfg_ok_reg) the
+// ends compared with 2^ADDR_WIDTH and all the tests together; S_CHECK, the second cycle after the
+// START pulse, reads it. The configuration registers cannot change from the START write on
+// (kmem_regs refuses writes while busy, and `start` comes a cycle after the write), and the write
+// before START was applied at least three cycles before it (one write at a time, each answered
+// before the next is taken: contract L7 of formal/kmem_regs_props.vh). With `start` in cycle
+// t + 1, the configuration is final from cycle t - 1 on, the first registers from t, the ends
+// from t + 1 and cfg_ok_reg in t + 2, the cycle of S_CHECK (the state moves at the end of t + 1).
 localparam AW1 = ADDR_WIDTH + 1;
 
 wire [63:0] pts_bytes = 64'(n_cfg) * PB;
 wire [63:0] par_bytes = 64'(k_cfg) * RB;
 wire [63:0] stat_bytes = (64'(k_cfg) + 64'd1) * 64;
 
-// a buffer at `a` of `size` bytes fits below 2^ADDR_WIDTH iff a < 2^ADDR_WIDTH,
-// size <= 2^ADDR_WIDTH (so size < 2^(ADDR_WIDTH+1) keeps all its bits) and end = a + size <= 2^ADDR_WIDTH
-function [AW1+2:0] buf_step1;  // {aligned and a, size small enough, end (ADDR_WIDTH + 2 bits)}
+// A buffer at `a` of `size` bytes fits below 2^ADDR_WIDTH iff a < 2^ADDR_WIDTH,
+// size <= 2^ADDR_WIDTH (so size < 2^(ADDR_WIDTH+1) keeps all its bits) and end = a + size <= 2^ADDR_WIDTH.
+// Step 1: {aligned and a below 2^ADDR_WIDTH, size small enough, the size's low ADDR_WIDTH + 1 bits}
+function [AW1+1:0] buf_step1;
     input [63:0] a, size;
     begin
-        buf_step1 = {a[5:0] == 6'd0 && (a >> ADDR_WIDTH) == 64'd0, (size >> AW1) == 64'd0,
-                     {1'b0, 1'b0, a[ADDR_WIDTH-1:0]} + (AW1+1)'(size[ADDR_WIDTH:0])};
+        buf_step1 = {a[5:0] == 6'd0 && (a >> ADDR_WIDTH) == 64'd0, (size >> AW1) == 64'd0, size[ADDR_WIDTH:0]};
     end
 endfunction
 
-function buf_step2;
+// step 2: {the two flags, end = a + size (ADDR_WIDTH + 2 bits)}
+function [AW1+2:0] buf_step2;
+    input [ADDR_WIDTH-1:0] a;
+    input [AW1+1:0] st;
+    begin
+        buf_step2 = {st[AW1+1:AW1], {1'b0, 1'b0, a} + {1'b0, st[AW1-1:0]}};
+    end
+endfunction
+
+// step 3: the flags and end <= 2^ADDR_WIDTH
+function buf_step3;
     input [AW1+2:0] st;
     reg [AW1:0] e;
     begin
         e = st[AW1:0];
-        // e <= 2^ADDR_WIDTH
-        buf_step2 = st[AW1+2] && st[AW1+1]
+        buf_step3 = st[AW1+2] && st[AW1+1]
                     && (e[AW1:ADDR_WIDTH] == 2'b00 || (e[AW1:ADDR_WIDTH] == 2'b01 && e[ADDR_WIDTH-1:0] == 0));
     end
 endfunction
 
-reg k_ok_reg, n_ok_reg;
-reg [AW1+2:0] pts_chk_reg, par_chk_reg, stat_chk_reg;
+reg k_ok_reg, n_ok_reg, kn_ok_reg;
+reg [AW1+1:0] pts_size_reg, par_size_reg, stat_size_reg;
+reg [AW1+2:0] pts_end_reg, par_end_reg, stat_end_reg;
 reg [LEN_WIDTH-1:0] par_beats_reg, pts_beats_reg;
 reg [SLW-1:0] stat_beats_reg;
+reg cfg_ok_reg;
 
 always @(posedge clk) begin
     k_ok_reg <= k_cfg != 16'd0 && k_cfg <= 16'(K_MAX);
     n_ok_reg <= n_cfg != 32'd0 && n_cfg <= (32'd1 << LOG2_N_MAX);
-    pts_chk_reg <= buf_step1(pts_addr, pts_bytes);
-    par_chk_reg <= buf_step1(par_addr, par_bytes);
-    stat_chk_reg <= buf_step1(stat_addr, stat_bytes);
+    pts_size_reg <= buf_step1(pts_addr, pts_bytes);
+    par_size_reg <= buf_step1(par_addr, par_bytes);
+    stat_size_reg <= buf_step1(stat_addr, stat_bytes);
     par_beats_reg <= LEN_WIDTH'((32'(k_cfg) * RB + BYTES - 1) >> BSH);
     pts_beats_reg <= LEN_WIDTH'((n_cfg * PB + BYTES - 1) >> BSH);
     stat_beats_reg <= SLW'(((32'(k_cfg) + 1) * 64) >> BSH);
-end
 
-reg cfg_ok_reg;
+    kn_ok_reg <= k_ok_reg && n_ok_reg;
+    pts_end_reg <= buf_step2(pts_addr[ADDR_WIDTH-1:0], pts_size_reg);
+    par_end_reg <= buf_step2(par_addr[ADDR_WIDTH-1:0], par_size_reg);
+    stat_end_reg <= buf_step2(stat_addr[ADDR_WIDTH-1:0], stat_size_reg);
 
-always @(posedge clk) begin
-    cfg_ok_reg <= k_ok_reg && n_ok_reg && buf_step2(pts_chk_reg) && buf_step2(par_chk_reg)
-                  && buf_step2(stat_chk_reg);
+    cfg_ok_reg <= kn_ok_reg && buf_step3(pts_end_reg) && buf_step3(par_end_reg) && buf_step3(stat_end_reg);
 end
 
 wire cfg_ok = cfg_ok_reg;
@@ -260,6 +272,10 @@ localparam [2:0] S_IDLE = 3'd0, S_PARAM = 3'd1, S_POINTS = 3'd2, S_ABORT = 3'd3,
 // 9-level path (docs/synthesis.md, where it stands)
 (* fsm_encoding = "none" *)
 reg [2:0] state_reg;
+// state_reg == S_PARAM and == S_POINTS, in registers of their own (set and cleared with the
+// state): the beat slice's consumer select and the consumers' TVALID then come from a register,
+// not from a compare of the state in front of the slice's 129 register enables
+reg in_param_reg, in_points_reg;
 reg wr_started_reg;
 reg [KW+3:0] word_cnt_reg;
 
@@ -268,19 +284,19 @@ wire core_valid, core_ready, core_last;
 wire [63:0] core_data;
 
 wire go = state_reg == S_CHECK && cfg_ok;
-wire param_done = state_reg == S_PARAM && !dma_err && !dma_busy && !pl_busy;
+wire param_done = in_param_reg && !dma_err && !dma_busy && !pl_busy;
 // One read engine serves both reads: it starts on the parameter block at `go` (from S_CHECK) and on
 // the point buffer at `param_done` (from S_PARAM). The address and length are selected by the state
 // the engine is started FROM, one step ahead: S_PARAM selects the points, every other state the
 // parameters.
 wire dma_start = go || param_done;
-wire [ADDR_WIDTH-1:0] dma_addr = state_reg == S_PARAM ? pts_addr[ADDR_WIDTH-1:0] : par_addr[ADDR_WIDTH-1:0];
-wire [LEN_WIDTH-1:0] dma_beats = state_reg == S_PARAM ? pts_beats : par_beats;
+wire [ADDR_WIDTH-1:0] dma_addr = in_param_reg ? pts_addr[ADDR_WIDTH-1:0] : par_addr[ADDR_WIDTH-1:0];
+wire [LEN_WIDTH-1:0] dma_beats = in_param_reg ? pts_beats : par_beats;
 // A read error cancels the pass before the writer starts. It cannot come later: the core presents
 // its statistics only after the last point, so after the last read response, and the error flag
 // is set on the response itself (more than LATENCY cycles earlier).
-wire dma_cancel = (state_reg == S_PARAM || state_reg == S_POINTS) && dma_err && !wr_started_reg;
-wire wr_start = state_reg == S_POINTS && !wr_started_reg && !dma_err && core_valid;
+wire dma_cancel = (in_param_reg || in_points_reg) && dma_err && !wr_started_reg;
+wire wr_start = in_points_reg && !wr_started_reg && !dma_err && core_valid;
 wire dp_rst = rst || state_reg == S_ABORT;
 
 always @(posedge clk) begin
@@ -316,22 +332,28 @@ always @(posedge clk) begin
         S_CHECK: begin
             err_cfg_reg <= !cfg_ok;
             state_reg <= cfg_ok ? S_PARAM : S_END;
+            in_param_reg <= cfg_ok;
         end
         S_PARAM: begin
             if (dma_cancel) begin
                 state_reg <= S_ABORT;
+                in_param_reg <= 1'b0;
             end else if (param_done) begin
                 state_reg <= S_POINTS;
+                in_param_reg <= 1'b0;
+                in_points_reg <= 1'b1;
             end
         end
         S_POINTS: begin
             if (dma_cancel) begin
                 state_reg <= S_ABORT;
+                in_points_reg <= 1'b0;
             end else if (wr_start) begin
                 wr_started_reg <= 1'b1;
             end else if (wr_started_reg && !wr_busy) begin
                 err_wr_reg <= wr_err;
                 state_reg <= S_END;
+                in_points_reg <= 1'b0;
             end
         end
         S_ABORT: begin
@@ -349,6 +371,8 @@ always @(posedge clk) begin
 
     if (rst) begin
         state_reg <= S_IDLE;
+        in_param_reg <= 1'b0;
+        in_points_reg <= 1'b0;
         busy_reg <= 1'b0;
         pass_begin_reg <= 1'b0;
         pass_end_reg <= 1'b0;
@@ -371,7 +395,7 @@ wire [DATA_WIDTH-1:0] dma_data, beat_data;
 wire dma_user_unused, dma_last, dma_valid, dma_ready;
 wire beat_last_unused, beat_valid, beat_ready;
 wire pl_ready, up_ready;
-assign beat_ready = state_reg == S_PARAM ? pl_ready : up_ready;
+assign beat_ready = in_param_reg ? pl_ready : up_ready;
 
 axi_rd_dma #(
     .DATA_WIDTH(DATA_WIDTH), .ADDR_WIDTH(ADDR_WIDTH), .ID_WIDTH(ID_WIDTH), .LEN_WIDTH(LEN_WIDTH),
@@ -413,7 +437,7 @@ param_load #(
 ) param_load_inst (
     .clk(clk), .rst(dp_rst),
     .start(go), .k(k_active), .busy(pl_busy),
-    .s_axis_tdata(beat_data), .s_axis_tvalid(beat_valid && state_reg == S_PARAM), .s_axis_tready(pl_ready),
+    .s_axis_tdata(beat_data), .s_axis_tvalid(beat_valid && in_param_reg), .s_axis_tready(pl_ready),
     .param_wr_en(param_wr_en), .param_wr_k(param_wr_k), .param_wr_mu(param_wr_mu),
     .param_wr_rstd(param_wr_rstd), .param_wr_w(param_wr_w)
 );
@@ -427,7 +451,7 @@ point_unpack #(
 ) point_unpack_inst (
     .clk(clk), .rst(dp_rst),
     .start(param_done), .n(NW'(n_cfg)), .busy(up_busy),
-    .s_axis_tdata(beat_data), .s_axis_tvalid(beat_valid && state_reg == S_POINTS), .s_axis_tready(up_ready),
+    .s_axis_tdata(beat_data), .s_axis_tvalid(beat_valid && in_points_reg), .s_axis_tready(up_ready),
     .m_axis_tdata(pt_data), .m_axis_tlast(pt_last), .m_axis_tvalid(pt_valid), .m_axis_tready(pt_ready)
 );
 
@@ -484,9 +508,9 @@ assign m_axi_awprot = 3'b000;
 // check of the configuration as it is now.
 wire cfg_check_stale = cfg_ok_reg != (k_cfg != 16'd0 && k_cfg <= 16'(K_MAX) && n_cfg != 32'd0
                                       && n_cfg <= (32'd1 << LOG2_N_MAX)
-                                      && buf_step2(buf_step1(pts_addr, pts_bytes))
-                                      && buf_step2(buf_step1(par_addr, par_bytes))
-                                      && buf_step2(buf_step1(stat_addr, stat_bytes)));
+                                      && buf_step3(buf_step2(pts_addr[ADDR_WIDTH-1:0], buf_step1(pts_addr, pts_bytes)))
+                                      && buf_step3(buf_step2(par_addr[ADDR_WIDTH-1:0], buf_step1(par_addr, par_bytes)))
+                                      && buf_step3(buf_step2(stat_addr[ADDR_WIDTH-1:0], buf_step1(stat_addr, stat_bytes))));
 `ifdef FORMAL_KMEM_TOP
 `include "kmem_top_props.vh"
 `else

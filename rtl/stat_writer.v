@@ -130,7 +130,12 @@ wire [BLW-1:0] w_len = w_len_reg;
 reg w_left_nz_reg, w_burst_nz_reg;
 
 wire beat_done = WPB == 1 || lane_reg == LW'(WPB - 1);
-wire w_free = !wvalid_reg || m_axi_wready;
+// The W register takes a beat only while it is empty (with one word a beat, also in the cycle it is
+// taken): WREADY, an input, then reaches neither TREADY nor the counts' enables. With two or more
+// words a beat this costs nothing at full rate (a beat needs WPB cycles of input, and the register
+// empties in one), and the data register is loaded in every cycle it is free, so its enable is a
+// register's output and not the take.
+wire w_free = !wvalid_reg || (WPB == 1 && m_axi_wready);
 wire active = w_left_nz_reg || w_burst_nz_reg;
 // a beat that starts a burst needs its length
 assign s_axis_tready = active && (!beat_done || (w_free && (w_burst_nz_reg || w_len_fresh_reg)));
@@ -165,10 +170,12 @@ generate
     if (WPB == 1) begin : gen_one
         assign beat_data = s_axis_tdata;
     end else if (WPB == 2) begin : gen_two
+        // loaded in every cycle the beat's first word is due (lane 0): it is read only in lane 1,
+        // after the take that moved the lane, so its enable is the lane register, not the take
         reg [63:0] asm_reg;
         assign beat_data = {s_axis_tdata, asm_reg};
         always @(posedge clk) begin
-            if (take) begin
+            if (lane_reg == 1'b0) begin
                 asm_reg <= s_axis_tdata;
             end
         end
@@ -211,8 +218,10 @@ always @(posedge clk) begin
         lane_reg <= lane_reg + 1'b1;
     end
 
-    if (emit) begin
+    if (w_free) begin
         wdata_reg <= beat_data;
+    end
+    if (emit) begin
         wvalid_reg <= 1'b1;
         if (w_burst_reg == 0) begin
             wlast_reg <= w_len == 1;
