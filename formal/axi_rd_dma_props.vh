@@ -23,7 +23,7 @@
 //   D6 busy stays high while any requested beat is due.
 // Inductive strengthening (asserted too, so that k-induction closes): the FIFO
 // credit (credit + beats requested and not arrived + the inner FIFO's words, read
-// from its formal-only output f_words, = FIFO_DEPTH) and the block's bookkeeping.
+// from its formal-only output f_words, + the slot popped in the cycle before = FIFO_DEPTH) and the block's bookkeeping.
 // Covers: two bursts outstanding, a burst split at 4 KiB, a transfer with an
 // error beat that ends, a cancel that ends.
 
@@ -196,7 +196,10 @@ always @(*) begin
             assert(!credit_ok_reg || credit_reg >= CW'(MAX_BURST_LEN));
         end
         // the credit: FIFO slots neither filled nor reserved, so reserved + filled + free = depth
-        assert(32'(credit_reg) + 32'(pending_reg) + 32'(f_fifo_words) == FIFO_DEPTH);
+        // (a slot popped returns to the credit a cycle later: pop_d_reg)
+        assert(32'(credit_reg) + 32'(pending_reg) + 32'(f_fifo_words) + 32'(pop_d_reg) == FIFO_DEPTH);
+        // a flush runs with no beat left to request (its end then ignores req_left_reg)
+        assert(!flush_reg || req_left_reg == 0);
     end
 end
 

@@ -12,7 +12,7 @@
 //   L3 every write is answered exactly once and in order: AW and W are taken
 //      in the same cycle, at most one write is outstanding and it is either
 //      held for the next cycle (then BVALID is low) or answered (BVALID high);
-//      the same for AR and R (a read held, then answered with RVALID);
+//      the same for AR and R (a read held two cycles, then answered with RVALID);
 //   L4 the busy rule: a write other than to STATUS applied while a pass is
 //      busy (or in the cycle START is written) answers SLVERR, sets REFUSED and
 //      changes no configuration register; START then does not pulse; a write
@@ -22,7 +22,9 @@
 //   L6 an unmapped write answers DECERR and changes nothing;
 //   L7 START pulses only in the cycle after a write applied while not busy (never in the two
 //      cycles after reset), and every configuration register but CTRL's is then as it was in
-//      the two cycles before (what formal/kmem_regs_abs.v assumes in kmem_top's sequencer proof).
+//      the two cycles before (what formal/kmem_regs_abs.v assumes in kmem_top's sequencer proof);
+//   L8 a read answers {RRESP, RDATA} of its offset as the register file held it in the cycle
+//      after AR (read_word in one step: the two-step select loses nothing).
 // Covers: AW before W, W before AW, a write refused while busy, a read
 // stalled by RREADY, a write taken right after the previous response, START.
 
@@ -55,6 +57,14 @@ always @(posedge clk) begin
         if ($past(s_axil_arvalid && !s_axil_arready)) begin
             assume(s_axil_arvalid && s_axil_araddr == $past(s_axil_araddr) && s_axil_arprot == $past(s_axil_arprot));
         end
+    end
+end
+
+// what a read returns: the register file at its offset in the cycle after its AR, in one step
+reg [33:0] f_rd_expect = 34'd0;
+always @(posedge clk) begin
+    if (rd_held_reg) begin
+        f_rd_expect <= read_word(raddr_reg);
     end
 end
 
@@ -120,8 +130,15 @@ always @(*) begin
             assert(32'(req_cfg_reg) + 32'(req_status_reg) + 32'(req_ro_reg) <= 1);
             assert(req_cfg_reg == (req_sel_reg != 0) && $onehot0(req_sel_reg));
         end
-        assert(f_rd_out <= 2'd1 && (s_axil_rvalid || rd_held_reg) == (f_rd_out == 2'd1));
-        assert(!(s_axil_rvalid && rd_held_reg));
+        assert(f_rd_out <= 2'd1 && (s_axil_rvalid || rd_held_reg || rd_sel_reg) == (f_rd_out == 2'd1));
+        assert(32'(s_axil_rvalid) + 32'(rd_held_reg) + 32'(rd_sel_reg) <= 1);
+        // L8: the two-step read returns what the register file held at the offset in the cycle after AR
+        if (rd_sel_reg) begin
+            assert(rpart_reg[raddr_reg[REGS_ADDR_WIDTH-1:5]*34 +: 34] == f_rd_expect);
+        end
+        if (s_axil_rvalid) begin
+            assert({s_axil_rresp, s_axil_rdata} == f_rd_expect);
+        end
     end
 end
 

@@ -130,18 +130,20 @@ assign err = err_reg;
 
 // ---------------------------------------------------------------- burst length
 // The next burst's length, min(beats left, MAX_BURST_LEN, beats to the 4 KiB boundary), is
-// registered (len_reg) and used one cycle after addr_reg and req_left_reg settle (len_fresh_reg):
-// a burst can be requested every other cycle at most, which keeps the length arithmetic out of
-// the request path and costs nothing while bursts are longer than two beats (burst_len():
-// axi_burst_len.vh, included above).
-wire [BLW-1:0] len_next = burst_len(addr_reg[11:BSH], req_left_reg);
-
+// formed in two register steps from addr_reg and req_left_reg: the page limit (lim_reg, fresh a
+// cycle after they settle: lim_fresh_reg), then the length (len_reg, fresh a cycle after that:
+// len_fresh_reg). A burst can be requested every third cycle at most, which keeps the length
+// arithmetic out of the request path and costs nothing while bursts are longer than three beats,
+// and two cycles from start to the first request (burst_lim(), burst_min(): axi_burst_len.vh,
+// included above).
+reg [BLW-1:0] lim_reg;
+reg lim_fresh_reg;
 reg [BLW-1:0] len_reg;
 reg len_fresh_reg;
 wire [BLW-1:0] len = len_reg;
 
 // The request's other conditions come from registers set a cycle ahead too, exact or safe
-// whenever len_fresh_reg is high (no request, start or cancel in the cycle before, so neither
+// whenever len_fresh_reg is high (no request, start or cancel in the two cycles before, so neither
 // req_left_reg nor the credit fell since): req_left_nz_reg is req_left_reg != 0; credit_ok_reg
 // says the credit was at least MAX_BURST_LEN (>= len) a cycle ago. A burst then waits for room
 // for the longest burst, not for its own length: the same at full rate, where the FIFO has room.
@@ -204,6 +206,8 @@ assign m_axis_tvalid = out_valid_reg && !flush_reg;
 // zero tests
 wire busy_now = req_left_reg != 0 || pending_reg != 0 || arvalid_reg
                 || (flush_reg && (fifo_valid || landed_reg));
+// busy_now while flushing: a cancel cleared req_left_reg, and nothing loads it until the flush ends
+wire flush_busy = pending_reg != 0 || arvalid_reg || fifo_valid || landed_reg;
 reg busy_reg;
 assign busy = busy_reg;
 
@@ -227,9 +231,18 @@ always @(posedge clk) begin
     end
 end
 
+// The credit and the outstanding count: each sum is formed from registers (and R's handshake) and
+// the request only selects, so the request logic is not in front of an adder. A slot popped from
+// the FIFO returns to the credit a cycle later (pop_d_reg), which keeps the pop's handshake logic
+// out of the credit's adder too: the credit is then at most one slot low, never high.
+reg pop_d_reg;
+wire [CW-1:0] credit_back = credit_reg + CW'(pop_d_reg);
+wire [CW-1:0] pending_left = pending_reg - CW'(r_take);
+
 always @(posedge clk) begin
-    credit_reg <= credit_reg - (issue ? CW'(len) : {CW{1'b0}}) + CW'(fifo_pop);
-    pending_reg <= pending_reg + (issue ? CW'(len) : {CW{1'b0}}) - CW'(r_take);
+    pop_d_reg <= fifo_pop;
+    credit_reg <= issue ? credit_back - CW'(len) : credit_back;
+    pending_reg <= issue ? pending_left + CW'(len) : pending_left;
     landed_reg <= r_take;
 
     if (issue) begin
@@ -252,13 +265,15 @@ always @(posedge clk) begin
     if (cancel) begin
         flush_reg <= 1'b1;
         req_left_reg <= {LEN_WIDTH{1'b0}};
-    end else if (flush_reg && !busy_now) begin
+    end else if (flush_reg && !flush_busy) begin
         flush_reg <= 1'b0;
     end
     busy_reg <= accept_start || cancel || busy_now;  // the two ways busy_now can rise
 
-    len_reg <= len_next;
-    len_fresh_reg <= !(issue || accept_start || cancel);
+    lim_reg <= burst_lim(addr_reg[11:BSH]);
+    lim_fresh_reg <= !(issue || accept_start || cancel);
+    len_reg <= burst_min(lim_reg, req_left_reg);
+    len_fresh_reg <= lim_fresh_reg && !(issue || accept_start || cancel);
     req_left_nz_reg <= req_left_reg != 0;
     credit_ok_reg <= credit_reg >= CW'(MAX_BURST_LEN);
 
@@ -280,7 +295,9 @@ always @(posedge clk) begin
         flush_reg <= 1'b0;
         busy_reg <= 1'b0;
         landed_reg <= 1'b0;
+        pop_d_reg <= 1'b0;
         err_reg <= 1'b0;
+        lim_fresh_reg <= 1'b0;
         len_fresh_reg <= 1'b0;
         req_left_nz_reg <= 1'b0;
         credit_ok_reg <= 1'b0;

@@ -10,9 +10,9 @@
  * cycle), wstrb selects bytes. A write taken is held a cycle with its offset
  * decoded (one flag per register) and applied in the next, when its response
  * is decided: no offset compare sits in front of a register's enable. A read
- * taken is held a cycle likewise (its offset registered) and the register is
- * read in the next: R is valid two cycles after AR, with the value the register
- * has in the cycle after AR.
+ * taken is held likewise (its offset registered) and the register file read in
+ * two registered steps: R is valid three cycles after AR, with the value the
+ * register had in the cycle after AR.
  * Responses:
  *   OKAY    done;
  *   SLVERR  a write to a read-only register, or any write except to STATUS
@@ -288,89 +288,114 @@ always @(posedge clk) begin
 end
 
 // ---------------------------------------------------------------- read channel
-// A read taken is held one cycle (its offset in raddr_reg) and answered in the next: the read
-// multiplexer starts at a register, not at the master's ARADDR. R comes two cycles after AR.
-reg rd_held_reg;
-reg [REGS_ADDR_WIDTH-1:0] raddr_reg;
+// A read taken is held (its offset in raddr_reg) and the register file read in two registered
+// steps: in the first cycle after AR each group of eight words selects the word at the offset's
+// low bits (rpart_reg), in the second the offset's high bits select a group. The read
+// multiplexer is then two short selects, each from registers. RVALID rises three cycles after AR,
+// with the value the register had in the cycle after AR.
+localparam GW = REGS_ADDR_WIDTH - 5;  // offset bits above a group of eight words
+localparam NG = 1 << GW;
 
-wire rd = s_axil_arvalid && !rd_held_reg && !rvalid_reg;
+initial begin
+    if (REGS_ADDR_WIDTH < 6) begin
+        $error("REGS_ADDR_WIDTH must be at least 6 (instance %m)");
+        $finish;
+    end
+end
+
+reg rd_held_reg, rd_sel_reg;  // the read in its first and second cycle after AR
+reg [REGS_ADDR_WIDTH-1:0] raddr_reg;
+reg [NG*34-1:0] rpart_reg;    // each group's {RRESP, RDATA} at the offset's low bits
+
+wire rd = s_axil_arvalid && !rd_held_reg && !rd_sel_reg && !rvalid_reg;
 assign s_axil_arready = rd;
 assign s_axil_rvalid = rvalid_reg;
 assign s_axil_rresp = rresp_reg;
 assign s_axil_rdata = rdata_reg;
 
-wire [REGS_ADDR_WIDTH-1:0] raddr = raddr_reg;
+// {RRESP, RDATA} of a read at offset a
+function [33:0] read_word;
+    input [REGS_ADDR_WIDTH-1:0] a;
+    reg [31:0] w;
+    reg [1:0] resp;
+    begin
+        w = 32'd0;
+        resp = RESP_OKAY;
+        case (a)
+            REG_ID: w = REGS_ID_VALUE;
+            REG_VERSION: begin
+                w[VERSION_SPEC +: VERSION_SPEC_W] = REGS_SPEC_VERSION;
+                w[VERSION_REV +: VERSION_REV_W] = REGS_IP_REVISION;
+            end
+            REG_CONFIG0: begin
+                w[CONFIG0_K_MAX +: CONFIG0_K_MAX_W] = CONFIG0_K_MAX_W'(K_MAX);
+                w[CONFIG0_LOG2_N_MAX +: CONFIG0_LOG2_N_MAX_W] = CONFIG0_LOG2_N_MAX_W'(LOG2_N_MAX);
+                w[CONFIG0_BEAT_BYTES +: CONFIG0_BEAT_BYTES_W] = CONFIG0_BEAT_BYTES_W'(BEAT_BYTES);
+                w[CONFIG0_ADDR_WIDTH +: CONFIG0_ADDR_WIDTH_W] = CONFIG0_ADDR_WIDTH_W'(ADDR_WIDTH);
+            end
+            REG_CONFIG1: begin
+                w[CONFIG1_BW_Z +: CONFIG1_BW_Z_W] = CONFIG1_BW_Z_W'(BW_Z);
+                w[CONFIG1_BW_MU +: CONFIG1_BW_MU_W] = CONFIG1_BW_MU_W'(BW_MU);
+                w[CONFIG1_BW_RSTD +: CONFIG1_BW_RSTD_W] = CONFIG1_BW_RSTD_W'(BW_RSTD);
+                w[CONFIG1_BW_PI +: CONFIG1_BW_PI_W] = CONFIG1_BW_PI_W'(BW_PI);
+                w[CONFIG1_BW_G +: CONFIG1_BW_G_W] = CONFIG1_BW_G_W'(BW_G);
+                w[CONFIG1_BW_R +: CONFIG1_BW_R_W] = CONFIG1_BW_R_W'(BW_R);
+            end
+            REG_CTRL: begin
+                w[CTRL_ALG] = alg_reg;
+                w[CTRL_IRQ_EN] = irq_en_reg;
+            end
+            REG_STATUS: begin
+                w[STATUS_BUSY] = busy_now;
+                w[STATUS_DONE] = done_reg;
+                w[STATUS_ERR_CFG] = err_cfg_reg;
+                w[STATUS_ERR_RD] = err_rd_reg;
+                w[STATUS_ERR_WR] = err_wr_reg;
+                w[STATUS_REFUSED] = refused_reg;
+            end
+            REG_N: w = n_reg;
+            REG_K: w = {16'd0, k_reg};
+            REG_G_SHIFT: w = {26'd0, g_shift_reg};
+            REG_A_SHIFT: w = {26'd0, a_shift_reg};
+            REG_KM_SHIFT: w = {26'd0, km_shift_reg};
+            REG_PTS_LO: w = pts_lo_reg;
+            REG_PTS_HI: w = pts_hi_reg;
+            REG_PAR_LO: w = par_lo_reg;
+            REG_PAR_HI: w = par_hi_reg;
+            REG_STAT_LO: w = stat_lo_reg;
+            REG_STAT_HI: w = stat_hi_reg;
+            REG_CYCLES: w = cycles;
+            REG_DROPPED: w = dropped;
+            default: resp = RESP_DECERR;
+        endcase
+        read_word = {resp, w};
+    end
+endfunction
 
-reg [31:0] rword;
-reg [1:0] rresp;
-always @* begin
-    rword = 32'd0;
-    rresp = RESP_OKAY;
-    case (raddr)
-        REG_ID: rword = REGS_ID_VALUE;
-        REG_VERSION: begin
-            rword[VERSION_SPEC +: VERSION_SPEC_W] = REGS_SPEC_VERSION;
-            rword[VERSION_REV +: VERSION_REV_W] = REGS_IP_REVISION;
-        end
-        REG_CONFIG0: begin
-            rword[CONFIG0_K_MAX +: CONFIG0_K_MAX_W] = CONFIG0_K_MAX_W'(K_MAX);
-            rword[CONFIG0_LOG2_N_MAX +: CONFIG0_LOG2_N_MAX_W] = CONFIG0_LOG2_N_MAX_W'(LOG2_N_MAX);
-            rword[CONFIG0_BEAT_BYTES +: CONFIG0_BEAT_BYTES_W] = CONFIG0_BEAT_BYTES_W'(BEAT_BYTES);
-            rword[CONFIG0_ADDR_WIDTH +: CONFIG0_ADDR_WIDTH_W] = CONFIG0_ADDR_WIDTH_W'(ADDR_WIDTH);
-        end
-        REG_CONFIG1: begin
-            rword[CONFIG1_BW_Z +: CONFIG1_BW_Z_W] = CONFIG1_BW_Z_W'(BW_Z);
-            rword[CONFIG1_BW_MU +: CONFIG1_BW_MU_W] = CONFIG1_BW_MU_W'(BW_MU);
-            rword[CONFIG1_BW_RSTD +: CONFIG1_BW_RSTD_W] = CONFIG1_BW_RSTD_W'(BW_RSTD);
-            rword[CONFIG1_BW_PI +: CONFIG1_BW_PI_W] = CONFIG1_BW_PI_W'(BW_PI);
-            rword[CONFIG1_BW_G +: CONFIG1_BW_G_W] = CONFIG1_BW_G_W'(BW_G);
-            rword[CONFIG1_BW_R +: CONFIG1_BW_R_W] = CONFIG1_BW_R_W'(BW_R);
-        end
-        REG_CTRL: begin
-            rword[CTRL_ALG] = alg_reg;
-            rword[CTRL_IRQ_EN] = irq_en_reg;
-        end
-        REG_STATUS: begin
-            rword[STATUS_BUSY] = busy_now;
-            rword[STATUS_DONE] = done_reg;
-            rword[STATUS_ERR_CFG] = err_cfg_reg;
-            rword[STATUS_ERR_RD] = err_rd_reg;
-            rword[STATUS_ERR_WR] = err_wr_reg;
-            rword[STATUS_REFUSED] = refused_reg;
-        end
-        REG_N: rword = n_reg;
-        REG_K: rword = {16'd0, k_reg};
-        REG_G_SHIFT: rword = {26'd0, g_shift_reg};
-        REG_A_SHIFT: rword = {26'd0, a_shift_reg};
-        REG_KM_SHIFT: rword = {26'd0, km_shift_reg};
-        REG_PTS_LO: rword = pts_lo_reg;
-        REG_PTS_HI: rword = pts_hi_reg;
-        REG_PAR_LO: rword = par_lo_reg;
-        REG_PAR_HI: rword = par_hi_reg;
-        REG_STAT_LO: rword = stat_lo_reg;
-        REG_STAT_HI: rword = stat_hi_reg;
-        REG_CYCLES: rword = cycles;
-        REG_DROPPED: rword = dropped;
-        default: rresp = RESP_DECERR;
-    endcase
-end
-
+integer g;
 always @(posedge clk) begin
     if (rd) begin
         raddr_reg <= {s_axil_araddr[REGS_ADDR_WIDTH-1:2], 2'b00};
     end
     rd_held_reg <= rd;
+    rd_sel_reg <= rd_held_reg;
 
     if (rd_held_reg) begin
+        for (g = 0; g < NG; g = g + 1) begin
+            rpart_reg[g*34 +: 34] <= read_word({GW'(g), raddr_reg[4:2], 2'b00});
+        end
+    end
+
+    if (rd_sel_reg) begin
         rvalid_reg <= 1'b1;
-        rdata_reg <= rword;
-        rresp_reg <= rresp;
+        {rresp_reg, rdata_reg} <= rpart_reg[raddr_reg[REGS_ADDR_WIDTH-1:5]*34 +: 34];
     end else if (s_axil_rready) begin
         rvalid_reg <= 1'b0;
     end
 
     if (rst) begin
         rd_held_reg <= 1'b0;
+        rd_sel_reg <= 1'b0;
         rvalid_reg <= 1'b0;
         rresp_reg <= RESP_OKAY;
         rdata_reg <= 32'd0;
@@ -382,7 +407,7 @@ end
 `endif
 
 // verilator lint_off UNUSED
-wire unused = &{1'b0, s_axil_awprot, s_axil_arprot, s_axil_awaddr[1:0], s_axil_araddr[1:0]};
+wire unused = &{1'b0, s_axil_awprot, s_axil_arprot, s_axil_awaddr[1:0], s_axil_araddr[1:0], raddr_reg[1:0]};
 // verilator lint_on UNUSED
 
 endmodule

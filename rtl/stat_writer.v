@@ -98,12 +98,13 @@ reg [LEN_WIDTH-1:0] aw_left_reg;
 reg [ADDR_WIDTH-1:0] awaddr_reg;
 reg [7:0] awlen_reg;
 reg awvalid_reg;
-// Each channel's next burst length is registered (aw_len_reg, w_len_reg) and used one cycle
-// after the address and the count it comes from settle (*_len_fresh_reg): the length arithmetic
-// stays out of the request and data paths. AW may then issue every other cycle (it runs ahead);
-// W waits a cycle only when a burst of one beat is followed at once by another.
-reg [BLW-1:0] aw_len_reg;
-reg aw_len_fresh_reg;
+// Each channel's next burst length is formed in two register steps from the address and the
+// count, the page limit (*_lim_reg) and then the length (aw_len_reg, w_len_reg), and used two
+// cycles after they settle (*_len_fresh_reg): the length arithmetic stays out of the request and
+// data paths. AW may then issue every third cycle (it runs ahead); with two words a beat, W waits
+// a cycle only when a burst of one beat is followed at once by another.
+reg [BLW-1:0] aw_lim_reg, aw_len_reg;
+reg aw_lim_fresh_reg, aw_len_fresh_reg;
 wire [BLW-1:0] aw_len = aw_len_reg;
 wire aw_issue = aw_len_fresh_reg && aw_left_reg != 0 && (!awvalid_reg || m_axi_awready);
 
@@ -121,8 +122,8 @@ reg [BLW-1:0] w_burst_reg;          // beats left in the current burst
 reg [LW-1:0] lane_reg;
 reg [DATA_WIDTH-1:0] wdata_reg;
 reg wlast_reg, wvalid_reg;
-reg [BLW-1:0] w_len_reg;
-reg w_len_fresh_reg;
+reg [BLW-1:0] w_lim_reg, w_len_reg;
+reg w_lim_fresh_reg, w_len_fresh_reg;
 wire [BLW-1:0] w_len = w_len_reg;
 // w_left_reg != 0 and w_burst_reg != 0, kept in registers of their own (set with the counts, from
 // the values they take): the input's TREADY is then two gates from registers, not a compare of
@@ -194,10 +195,14 @@ wire accept_start = start && !busy_reg;
 
 always @(posedge clk) begin
     busy_reg <= accept_start || busy_now;
-    aw_len_reg <= burst_len(aw_addr_reg[11:BSH], aw_left_reg);
-    aw_len_fresh_reg <= !(aw_issue || accept_start);
-    w_len_reg <= burst_len(w_addr_reg[11:BSH], w_left_reg);
-    w_len_fresh_reg <= !((emit && w_burst_reg == 0) || accept_start);
+    aw_lim_reg <= burst_lim(aw_addr_reg[11:BSH]);
+    aw_lim_fresh_reg <= !(aw_issue || accept_start);
+    aw_len_reg <= burst_min(aw_lim_reg, aw_left_reg);
+    aw_len_fresh_reg <= aw_lim_fresh_reg && !(aw_issue || accept_start);
+    w_lim_reg <= burst_lim(w_addr_reg[11:BSH]);
+    w_lim_fresh_reg <= !((emit && w_burst_reg == 0) || accept_start);
+    w_len_reg <= burst_min(w_lim_reg, w_left_reg);
+    w_len_fresh_reg <= w_lim_fresh_reg && !((emit && w_burst_reg == 0) || accept_start);
 
     b_pending_reg <= b_pending_reg + LEN_WIDTH'(aw_issue) - LEN_WIDTH'(m_axi_bvalid);
     if (m_axi_bvalid && m_axi_bresp[1]) begin
@@ -264,7 +269,9 @@ always @(posedge clk) begin
         wlast_reg <= 1'b0;
         b_pending_reg <= {LEN_WIDTH{1'b0}};
         err_reg <= 1'b0;
+        aw_lim_fresh_reg <= 1'b0;
         aw_len_fresh_reg <= 1'b0;
+        w_lim_fresh_reg <= 1'b0;
         w_len_fresh_reg <= 1'b0;
     end
 end

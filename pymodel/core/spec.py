@@ -437,5 +437,5 @@ COLLECT_STAT_READOUT_START = 7
 
 
 def pass_cycle_bound(n: int, k: int, k_max: int) -> int:
-    """kmem_top, memory at full rate: a pass takes at most N + 9 K + LATENCY + 44 cycles."""
-    return n + 9 * k + core_latency(k_max) + 44
+    """kmem_top, memory at full rate: a pass takes at most N + 9 K + LATENCY + 47 cycles."""
+    return n + 9 * k + core_latency(k_max) + 47
