@@ -90,6 +90,7 @@ always @(*) begin
         // P2: the books (also what makes the induction close)
         assert(f_wr + FW'(wr_en_reg) == f_taken);
         assert(f_taken + FW'(left_reg) == FW'(f_k));
+        assert(left_nz_reg == (left_reg != 0) && left_one_reg == (left_reg == 1));  // the registered flags
         assert(FW'(idx_reg) == f_taken);  // idx_reg does not wrap at this job's K_MAX = 5 (KIW = 3)
         assert(FW'(lane_reg) == (left_reg == 0 ? FW'(0) : f_taken % FW'(RPB)));
         assert(f_beats == (left_reg != 0 ? f_taken / FW'(RPB) : (f_taken + FW'(RPB) - 1) / FW'(RPB)));

@@ -231,18 +231,18 @@ always @(posedge clk) begin
     end
 end
 
-// The credit and the outstanding count: each sum is formed from registers (and R's handshake) and
-// the request only selects, so the request logic is not in front of an adder. A slot popped from
-// the FIFO returns to the credit a cycle later (pop_d_reg), which keeps the pop's handshake logic
-// out of the credit's adder too: the credit is then at most one slot low, never high.
+// The credit: its sum is formed from registers and the request only selects, so the request logic
+// is not in front of an adder. A slot popped from the FIFO returns to the credit a cycle later
+// (pop_d_reg), which keeps the pop's handshake logic out of the adder too: the credit is then at
+// most one slot low, never high. (The outstanding count keeps R's handshake, which arrives late,
+// as the last term: a selected sum with it in front measured a worse path.)
 reg pop_d_reg;
 wire [CW-1:0] credit_back = credit_reg + CW'(pop_d_reg);
-wire [CW-1:0] pending_left = pending_reg - CW'(r_take);
 
 always @(posedge clk) begin
     pop_d_reg <= fifo_pop;
     credit_reg <= issue ? credit_back - CW'(len) : credit_back;
-    pending_reg <= issue ? pending_left + CW'(len) : pending_left;
+    pending_reg <= pending_reg + (issue ? CW'(len) : {CW{1'b0}}) - CW'(r_take);
     landed_reg <= r_take;
 
     if (issue) begin

@@ -74,11 +74,15 @@ reg [KIW-1:0] wr_k_reg;
 reg [3*BW_MU-1:0] wr_mu_reg;
 reg [3*BW_RSTD-1:0] wr_rstd_reg;
 reg [BW_PI-1:0] wr_w_reg;
+// left_reg != 0 and left_reg == 1, in registers of their own (set with the count): TREADY, which
+// the beat slice in front of this block fans out to its word registers' enables, is then one gate
+// from registers, not behind two compares of the count
+reg left_nz_reg, left_one_reg;
 
-wire lane_last = RPB == 1 || lane_reg == LW'(RPB - 1) || left_reg == 1;
-wire take = left_reg != 0 && s_axis_tvalid;
-assign s_axis_tready = left_reg != 0 && lane_last;
-assign busy = left_reg != 0 || wr_en_reg;
+wire lane_last = RPB == 1 || lane_reg == LW'(RPB - 1) || left_one_reg;
+wire take = left_nz_reg && s_axis_tvalid;
+assign s_axis_tready = left_nz_reg && lane_last;
+assign busy = left_nz_reg || wr_en_reg;
 
 assign param_wr_en = wr_en_reg;
 assign param_wr_k = wr_k_reg;
@@ -96,18 +100,24 @@ always @(posedge clk) begin
         wr_rstd_reg <= {rec[5*EW +: BW_RSTD], rec[4*EW +: BW_RSTD], rec[3*EW +: BW_RSTD]};
         wr_w_reg <= rec[6*EW +: BW_PI];
         left_reg <= left_reg - 1'b1;
+        left_nz_reg <= left_reg != 1;
+        left_one_reg <= left_reg == 2;
         idx_reg <= idx_reg + 1'b1;
         lane_reg <= lane_last ? {LW{1'b0}} : lane_reg + 1'b1;
     end
 
     if (start && !busy) begin
         left_reg <= k;
+        left_nz_reg <= k != 0;
+        left_one_reg <= k == 1;
         idx_reg <= {KIW{1'b0}};
         lane_reg <= {LW{1'b0}};
     end
 
     if (rst) begin
         left_reg <= {KW{1'b0}};
+        left_nz_reg <= 1'b0;
+        left_one_reg <= 1'b0;
         lane_reg <= {LW{1'b0}};
         wr_en_reg <= 1'b0;
     end

@@ -111,7 +111,9 @@ MUTATIONS = [
     ("every record loaded from lane 0", "param_load.sby", "param_load.v",
      "lane_reg <= lane_last ? {LW{1'b0}} : lane_reg + 1'b1;", "lane_reg <= {LW{1'b0}};", False),
     ("a parameter beat taken before its last record", "param_load.sby", "param_load.v",
-     "assign s_axis_tready = left_reg != 0 && lane_last;", "assign s_axis_tready = left_reg != 0;", False),
+     "assign s_axis_tready = left_nz_reg && lane_last;", "assign s_axis_tready = left_nz_reg;", False),
+    ("the last-record flag not set by the take before the last", "param_load.sby", "param_load.v",
+     "        left_one_reg <= left_reg == 2;", "        left_one_reg <= 1'b0;", False),
     # the datapath's stream ports
     ("CalProb's tlast moves on a stall", "calprob.sby", "calprob.v",
      "        last_reg <= {last_reg[STAGES-2:0], s_axis_tlast};\n    end",
