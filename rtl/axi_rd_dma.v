@@ -133,9 +133,9 @@ assign err = err_reg;
 // formed in two register steps from addr_reg and req_left_reg: the page limit (lim_reg, fresh a
 // cycle after they settle: lim_fresh_reg), then the length (len_reg, fresh a cycle after that:
 // len_fresh_reg). A burst can be requested every third cycle at most, which keeps the length
-// arithmetic out of the request path and costs nothing while bursts are longer than three beats,
-// and two cycles from start to the first request (burst_lim(), burst_min(): axi_burst_len.vh,
-// included above).
+// arithmetic out of the request path and costs nothing while bursts are longer than three beats;
+// the first request comes three cycles after the start (burst_lim(), burst_min():
+// axi_burst_len.vh, included above).
 reg [BLW-1:0] lim_reg;
 reg lim_fresh_reg;
 reg [BLW-1:0] len_reg;
