@@ -131,12 +131,12 @@ wire [BLW-1:0] w_len = w_len_reg;
 reg w_left_nz_reg, w_burst_nz_reg;
 
 wire beat_done = WPB == 1 || lane_reg == LW'(WPB - 1);
-// The W register takes a beat only while it is empty (with one word a beat, also in the cycle it is
-// taken): WREADY, an input, then reaches neither TREADY nor the counts' enables. With two or more
-// words a beat this costs nothing at full rate (a beat needs WPB cycles of input, and the register
-// empties in one), and the data register is loaded in every cycle it is free, so its enable is a
-// register's output and not the take.
-wire w_free = !wvalid_reg || (WPB == 1 && m_axi_wready);
+// The W register takes a beat while it is empty or being taken. Its data register is loaded in
+// every cycle it is free, so that enable is not the take. (Leaving WREADY out of w_free, tried in
+// issue 12's ninth round, cost a cycle at every WREADY gap: one per burst with a slave that takes
+// one burst at a time, 9 a pass at K = 128 in make regression; a skid buffer on W is the fix that
+// would keep both.)
+wire w_free = !wvalid_reg || m_axi_wready;
 wire active = w_left_nz_reg || w_burst_nz_reg;
 // a beat that starts a burst needs its length
 assign s_axis_tready = active && (!beat_done || (w_free && (w_burst_nz_reg || w_len_fresh_reg)));
