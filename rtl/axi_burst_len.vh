@@ -28,7 +28,7 @@ function [BLW-1:0] burst_min;  // min(left, lim)
     end
 endfunction
 
-function [BLW-1:0] burst_len;
+function [BLW-1:0] burst_len;  // both steps in one (the writer's proof: its expected burst)
     input [11-BSH:0] bi;
     input [LEN_WIDTH-1:0] left;
     begin

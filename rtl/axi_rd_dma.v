@@ -84,7 +84,7 @@ localparam BYTES = DATA_WIDTH / 8;
 localparam BSH = $clog2(BYTES);
 localparam CW = $clog2(FIFO_DEPTH) + 1;
 localparam BLW = $clog2(MAX_BURST_LEN) + 1;
-// PAGE_BEATS, PAGE_NEAR, PAGE_FROM and burst_len(): the 4 KiB page and the next burst's length
+// PAGE_BEATS, PAGE_NEAR, PAGE_FROM, burst_lim() and burst_min(): the 4 KiB page and the next burst's length
 `include "axi_burst_len.vh"
 
 initial begin

@@ -78,7 +78,7 @@ localparam BSH = $clog2(BYTES);
 localparam WPB = DATA_WIDTH / 64;
 localparam LW = WPB > 1 ? $clog2(WPB) : 1;
 localparam BLW = $clog2(MAX_BURST_LEN) + 1;
-// PAGE_BEATS, PAGE_NEAR, PAGE_FROM and burst_len(): the 4 KiB page and the next burst's length
+// PAGE_BEATS, PAGE_NEAR, PAGE_FROM, burst_lim() and burst_min(): the 4 KiB page and the next burst's length
 `include "axi_burst_len.vh"
 
 initial begin
