@@ -387,10 +387,12 @@ always @(posedge clk) begin
 end
 
 // ---------------------------------------------------------------- GetData: AXI4 reads
-// The read engine's beats reach param_load and point_unpack through a register slice: their
-// TREADY (a record or point count's lane logic, chosen by the state) then ends at the slice's
-// registers, not at the read FIFO's RAM enable and pointers. dp_rst clears it with them (S_ABORT),
-// so a cancelled pass leaves no beat in it.
+// The read engine's beats reach param_load and point_unpack through a two-word ping-pong buffer:
+// their TREADY (a record or point count's lane logic, chosen by the state) then ends at the
+// buffer's read pointer and occupancy flags, not at the read engine's output register, nor (as
+// with the register slice it replaces, whose output word it enabled) at DATA_WIDTH + 1 enables.
+// The handshake is the slice's, cycle for cycle (formal/axis_pingpong.sby). dp_rst clears it with
+// them (S_ABORT), so a cancelled pass leaves no beat in it.
 wire [DATA_WIDTH-1:0] dma_data, beat_data;
 wire dma_user_unused, dma_last, dma_valid, dma_ready;
 wire beat_last_unused, beat_valid, beat_ready;
@@ -412,9 +414,9 @@ axi_rd_dma #(
     .m_axi_rvalid(m_axi_rvalid), .m_axi_rready(m_axi_rready)
 );
 
-axis_register #(
+axis_pingpong #(
     .DATA_WIDTH(DATA_WIDTH)
-) beat_slice_inst (
+) beat_buf_inst (
     .clk(clk), .rst(dp_rst),
     .s_axis_tdata(dma_data), .s_axis_tlast(dma_last), .s_axis_tvalid(dma_valid), .s_axis_tready(dma_ready),
     .m_axis_tdata(beat_data), .m_axis_tlast(beat_last_unused), .m_axis_tvalid(beat_valid),

@@ -32,7 +32,7 @@ ROOT = paths.REPO
 FORMAL = ROOT / "formal"
 
 # (sby file, quick): every job of make formal; --quick runs those marked True
-JOBS = [("axis_register.sby", True), ("axis_fifo.sby", True), ("kmem_regs.sby", True), ("axi_rd_dma.sby", True),
+JOBS = [("axis_register.sby", True), ("axis_pingpong.sby", True), ("axis_fifo.sby", True), ("kmem_regs.sby", True), ("axi_rd_dma.sby", True),
         ("stat_writer.sby", True), ("rnd_shift.sby", True), ("point_unpack.sby", True),
         ("param_load.sby", True), ("calprob.sby", True), ("recip_unit.sby", False), ("allocate_resp.sby", False),
         ("collect_stat.sby", True), ("kmem_core.sby", False), ("kmem_top.sby", False)]
@@ -52,6 +52,17 @@ MUTATIONS = [
      "        full_reg <= 1'b0;", True),
     ("register slice never parks a word", "axis_register.sby", "axis_register.v",
      "            store_input_to_temp = 1'b1;", "            store_input_to_temp = 1'b0;", True),
+    ("ping-pong buffer written while full", "axis_pingpong.sby", "axis_pingpong.v",
+     "wire write = s_axis_tvalid && !full_reg;", "wire write = s_axis_tvalid;", True),
+    ("ping-pong buffer's full flag not set by the write that fills it", "axis_pingpong.sby", "axis_pingpong.v",
+     "        full_reg <= valid_reg;", "        full_reg <= 1'b0;", True),
+    ("ping-pong buffer holding one word only (a correct FIFO, a cycle slower than axis_register)",
+     "axis_pingpong.sby:bmc_equiv", "axis_pingpong.v",
+     "wire write = s_axis_tvalid && !full_reg;\nwire read = valid_reg && m_axis_tready;\n"
+     "wire [WORD_WIDTH-1:0] m_word = rd_sel_reg ? word1_reg : word0_reg;\n\nassign s_axis_tready = !full_reg;",
+     "wire write = s_axis_tvalid && !valid_reg;\nwire read = valid_reg && m_axis_tready;\n"
+     "wire [WORD_WIDTH-1:0] m_word = rd_sel_reg ? word1_reg : word0_reg;\n\nassign s_axis_tready = !valid_reg;",
+     True),
     ("refused writes accepted", "kmem_regs.sby", "kmem_regs.v",
      "wire cfg_ok = app && !busy_now;", "wire cfg_ok = app;", True),
     ("BVALID dropped before BREADY", "kmem_regs.sby", "kmem_regs.v",

@@ -171,7 +171,7 @@ RTL_MODULES = {
     "collect_stat": _COLLECT,
     "kmem_core": _CORE,
     "kmem_top": ["kmem_top", "kmem_regs", "axi_rd_dma", "point_unpack", "param_load", "stat_writer", "axis_register",
-                 *_CORE],
+                 "axis_pingpong", *_CORE],
 }
 
 
