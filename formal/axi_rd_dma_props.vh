@@ -177,6 +177,14 @@ always @(*) begin
             assert(f_requested + (LEN_WIDTH+1)'(req_left_reg) == (LEN_WIDTH+1)'(f_beats));
             assert(req_left_reg == 0 || {1'b0, addr_reg} + ((ADDR_WIDTH+1)'(req_left_reg) << BSH) == f_end);
         end
+        // the page number's increment is current while the burst length is (addr_reg unchanged
+        // at the last edge), so the page-split address update equals the whole-width sum
+        if (lim_fresh_reg) begin
+            assert(addr_hi_inc_reg == addr_reg[ADDR_WIDTH-1:12] + 1'b1);
+        end
+        if (issue) begin
+            assert(addr_after == addr_reg + (ADDR_WIDTH'(len) << BSH));
+        end
         if (!f_active) begin
             assert(req_left_reg == 0 && pending_reg == 0 && !m_axi_arvalid);
         end

@@ -92,6 +92,10 @@ initial begin
         $error("DATA_WIDTH must be a power-of-two number of bytes (instance %m)");
         $finish;
     end
+    if (ADDR_WIDTH <= 12) begin
+        $error("ADDR_WIDTH must exceed 12 (the 4 KiB page offset) (instance %m)");
+        $finish;
+    end
     if (BYTES > 4096) begin
         $error("DATA_WIDTH must not exceed 4 KiB a beat (bursts are split at 4 KiB) (instance %m)");
         $finish;
@@ -148,6 +152,16 @@ wire [BLW-1:0] len = len_reg;
 // says the credit was at least MAX_BURST_LEN (>= len) a cycle ago. A burst then waits for room
 // for the longest burst, not for its own length: the same at full rate, where the FIFO has room.
 reg req_left_nz_reg, credit_ok_reg;
+
+// The address update: a burst never crosses a 4 KiB page, so its bytes are added to the page
+// offset alone (13 bits with the carry out of the page) and the page number above takes its
+// increment, formed a cycle ahead (addr_hi_inc_reg, current whenever len_fresh_reg is high, since
+// addr_reg then has not changed for two cycles), when the burst ends on the boundary: the
+// length's register is in front of a 13-bit carry chain and a multiplexer, not a 40-bit chain.
+localparam HW = ADDR_WIDTH - 12;
+reg [HW-1:0] addr_hi_inc_reg;
+wire [12:0] page_sum = {1'b0, addr_reg[11:0]} + 13'(32'(len) << BSH);
+wire [ADDR_WIDTH-1:0] addr_after = {page_sum[12] ? addr_hi_inc_reg : addr_reg[ADDR_WIDTH-1:12], page_sum[11:0]};
 
 wire issue = len_fresh_reg && !flush_reg && req_left_nz_reg && (!arvalid_reg || m_axi_arready)
              && credit_ok_reg;
@@ -249,7 +263,7 @@ always @(posedge clk) begin
         araddr_reg <= addr_reg;
         arlen_reg <= 8'(len - 1'b1);
         arvalid_reg <= 1'b1;
-        addr_reg <= addr_reg + (ADDR_WIDTH'(len) << BSH);
+        addr_reg <= addr_after;
         req_left_reg <= req_left_reg - LEN_WIDTH'(len);
     end else if (m_axi_arready) begin
         arvalid_reg <= 1'b0;
@@ -270,6 +284,7 @@ always @(posedge clk) begin
     end
     busy_reg <= accept_start || cancel || busy_now;  // the two ways busy_now can rise
 
+    addr_hi_inc_reg <= addr_reg[ADDR_WIDTH-1:12] + 1'b1;
     lim_reg <= burst_lim(addr_reg[11:BSH]);
     lim_fresh_reg <= !(issue || accept_start || cancel);
     len_reg <= burst_min(lim_reg, req_left_reg);
