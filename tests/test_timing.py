@@ -185,6 +185,22 @@ def test_mult_input_registers_left_alone(case):
     assert json.dumps(cells, sort_keys=True) == before
 
 
+def test_instance_types_name_parameterised_copies_by_their_module():
+    """A parameterised module's copy is named by its module, not by its parameters (the level
+    summary once listed a module "DATA_WIDTH=s32'..." for one)."""
+    def cell(t):
+        return {"type": t}
+    hier = {"modules": {
+        "top": {"cells": {"a": cell("$paramod\\axis_fifo\\DATA_WIDTH=s32'00000000000000000000000000001000"),
+                          "b": cell("$paramod$0123abcd\\calprob_pe"), "c": cell("\\kmem_regs"),
+                          "d": cell("$and")}},
+        "$paramod\\axis_fifo\\DATA_WIDTH=s32'00000000000000000000000000001000": {"cells": {}},
+        "$paramod$0123abcd\\calprob_pe": {"cells": {"r": cell("rnd_shift")}},
+        "\\kmem_regs": {"cells": {}}, "rnd_shift": {"cells": {}}}}
+    assert timing.instance_types(hier, "top") == {"a": "axis_fifo", "b": "calprob_pe", "b r": "rnd_shift",
+                                                  "c": "kmem_regs"}
+
+
 def test_harness_registers_every_port():
     text = timing.harness("dut_mod", {"W": 3}, [("clk", "input", 1), ("a", "input", 3), ("b", "input", 1),
                                                 ("y", "output", 2)])

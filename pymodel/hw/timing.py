@@ -561,7 +561,10 @@ def instance_types(hier: dict, top: str) -> dict[str, str]:
     mods = hier["modules"]
 
     def base(name: str) -> str:
-        return name.split("\\")[-1]
+        # Yosys' names: \axis_fifo, axis_fifo, or a parameterised copy, $paramod\axis_fifo\DATA_WIDTH=...
+        # (its parameters after the name) or $paramod$<hash>\axis_fifo
+        parts = name.split("\\")
+        return parts[1] if parts[0].startswith("$paramod") and len(parts) > 1 else parts[-1]
 
     out: dict[str, str] = {}
 
