@@ -32,8 +32,8 @@ ROOT = paths.REPO
 FORMAL = ROOT / "formal"
 
 # (sby file, quick): every job of make formal; --quick runs those marked True
-JOBS = [("axis_register.sby", True), ("axis_pingpong.sby", True), ("axis_fifo.sby", True), ("kmem_regs.sby", True), ("axi_rd_dma.sby", True),
-        ("stat_writer.sby", True), ("rnd_shift.sby", True), ("point_unpack.sby", True),
+JOBS = [("axis_register.sby", True), ("axis_pingpong.sby", True), ("axis_fifo.sby", True), ("kmem_regs.sby", True),
+        ("axi_rd_dma.sby", True), ("stat_writer.sby", True), ("rnd_shift.sby", True), ("point_unpack.sby", True),
         ("param_load.sby", True), ("calprob.sby", True), ("recip_unit.sby", False), ("allocate_resp.sby", False),
         ("collect_stat.sby", True), ("kmem_core.sby", False), ("kmem_top.sby", False)]
 
