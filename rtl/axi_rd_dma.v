@@ -155,8 +155,9 @@ reg req_left_nz_reg, credit_ok_reg;
 
 // The address update: a burst never crosses a 4 KiB page, so its bytes are added to the page
 // offset alone (13 bits with the carry out of the page) and the page number above takes its
-// increment, formed a cycle ahead (addr_hi_inc_reg, current whenever len_fresh_reg is high, since
-// addr_reg then has not changed for two cycles), when the burst ends on the boundary: the
+// increment, formed a cycle ahead (addr_hi_inc_reg, current whenever lim_fresh_reg is high, and so
+// whenever len_fresh_reg is: addr_reg did not change at the last edge), when the burst ends on the
+// boundary: the
 // length's register is in front of a 13-bit carry chain and a multiplexer, not a 40-bit chain.
 localparam HW = ADDR_WIDTH - 12;
 reg [HW-1:0] addr_hi_inc_reg;

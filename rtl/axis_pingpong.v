@@ -14,7 +14,7 @@
  * registers), and the output is the word the read pointer selects. In
  * axis_register the sink's TREADY is the load enable of the whole output word
  * (DATA_WIDTH + 1 flip-flops), at the end of the sink's own ready logic; here
- * that enable is one gate from registers and the sink's TREADY drives four
+ * that enable is one gate from registers and the sink's TREADY drives three
  * flip-flops. The price is one 2:1 multiplexer, with a registered select,
  * between the words and m_axis_tdata.
  * The one difference from axis_register: s_axis_tready is high in the first
