@@ -157,8 +157,8 @@ reg req_left_nz_reg, credit_ok_reg;
 // offset alone (13 bits with the carry out of the page) and the page number above takes its
 // increment, formed a cycle ahead (addr_hi_inc_reg, current whenever lim_fresh_reg is high, and so
 // whenever len_fresh_reg is: addr_reg did not change at the last edge), when the burst ends on the
-// boundary: the
-// length's register is in front of a 13-bit carry chain and a multiplexer, not a 40-bit chain.
+// boundary: the length's register is in front of a 13-bit carry chain and a multiplexer, not a
+// 40-bit chain.
 localparam HW = ADDR_WIDTH - 12;
 reg [HW-1:0] addr_hi_inc_reg;
 wire [12:0] page_sum = {1'b0, addr_reg[11:0]} + 13'(32'(len) << BSH);
