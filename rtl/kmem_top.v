@@ -472,15 +472,17 @@ kmem_core #(
 );
 
 // ---------------------------------------------------------------- statistics writer
-// behind a register slice: the writer's TREADY (its burst and beat bookkeeping) would otherwise
-// reach into CollectStat's readout, whose emit it gates, and its TVALID into the writer; the slice
-// registers both directions (one cycle more on the block, none per word)
+// behind a two-word ping-pong buffer: the writer's TREADY (its burst and beat bookkeeping, with
+// WREADY) would otherwise reach into CollectStat's readout, whose emit it gates, and its TVALID into
+// the writer; the buffer registers both directions (one cycle more on the block, none per word),
+// and the writer's TREADY moves only its read pointer and occupancy flags (with the register slice
+// it replaces, the enables of its 65-bit output word; the same handshake, formal/axis_pingpong.sby)
 wire [63:0] wr_data;
 wire wr_last, wr_valid, wr_ready;
 
-axis_register #(
+axis_pingpong #(
     .DATA_WIDTH(64)
-) stat_slice_inst (
+) stat_buf_inst (
     .clk(clk), .rst(dp_rst),
     .s_axis_tdata(core_data), .s_axis_tlast(core_last), .s_axis_tvalid(core_valid), .s_axis_tready(core_ready),
     .m_axis_tdata(wr_data), .m_axis_tlast(wr_last), .m_axis_tvalid(wr_valid), .m_axis_tready(wr_ready)

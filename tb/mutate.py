@@ -40,8 +40,8 @@ MUTATIONS = [
      TOP),
     ("read beats overwritten while the consumer stalls", "rtl/axi_rd_dma.v",
      "assign out_load = !out_valid_reg || m_axis_tready;", "assign out_load = 1'b1;", icarus("tb/axi_rd_dma")),
-    ("a register slice never parks a word (kmem_top's beat and statistics slices)", "rtl/axis_register.v",
-     "            store_input_to_temp = 1'b1;", "            store_input_to_temp = 1'b0;", TOP),
+    ("a ping-pong buffer's full flag never set (kmem_top's beat and statistics buffers)", "rtl/axis_pingpong.v",
+     "        full_reg <= valid_reg;", "        full_reg <= 1'b0;", TOP),
     # the datapath: the phi ROMs, their sharing and the index clamp, the CollectStat readout
     ("readout tree selects the wrong half", "rtl/collect_stat.v",
      "cand[q] = rec_i[lv] ? cand[2*q+1] : cand[2*q];", "cand[q] = rec_i[lv] ? cand[2*q] : cand[2*q+1];",

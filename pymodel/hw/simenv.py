@@ -170,8 +170,8 @@ RTL_MODULES = {
     "calprob_pe": ["calprob_pe", "rnd_shift"],
     "collect_stat": _COLLECT,
     "kmem_core": _CORE,
-    "kmem_top": ["kmem_top", "kmem_regs", "axi_rd_dma", "point_unpack", "param_load", "stat_writer", "axis_register",
-                 "axis_pingpong", *_CORE],
+    "kmem_top": ["kmem_top", "kmem_regs", "axi_rd_dma", "point_unpack", "param_load", "stat_writer", "axis_pingpong",
+                 *_CORE],
 }
 
 
