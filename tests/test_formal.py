@@ -1,6 +1,7 @@
 """make formal's CI subset: the AXI-stream pipes, the AXI-Lite slave, both AXI4 masters, GetData's
-unpacker, the parameter load and the stream ports of CalProb and CollectStat proven by k-induction,
-every cover statement reached, and each property mutation caught (pymodel/hw/formal.py)."""
+unpacker, the parameter load and the stream ports of CalProb and CollectStat proven by k-induction
+(and the ping-pong buffer's equivalence with the skid buffer by a bounded check), every cover
+statement reached, and each property mutation caught (pymodel/hw/formal.py)."""
 
 from __future__ import annotations
 
@@ -27,8 +28,11 @@ def test_quick_formal_subset(tmp_path):
     for name, tasks in jobs.items():
         proofs = formal.proof_task_names(formal.FORMAL / name)
         assert proofs and set(proofs) <= set(tasks), (name, proofs, sorted(tasks))
+        assert any(p.startswith("prove") for p in proofs), name
         for p in proofs:
-            assert tasks[p]["status"] == "PASS" and tasks[p]["how"] == "k-induction", (name, p)
+            # prove*: k-induction; bmc* (the ping-pong buffer's equivalence with the skid buffer): bounded
+            how = "k-induction" if p.startswith("prove") else p
+            assert tasks[p]["status"] == "PASS" and tasks[p]["how"].startswith(how), (name, p, tasks[p])
         assert tasks["cover"]["status"] == "PASS" and tasks["cover"]["unreached"] == 0, name
     muts = summary["mutations"]
     assert muts and all(m["killed"] for m in muts.values()), muts
