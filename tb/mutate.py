@@ -3,12 +3,14 @@ testbench it names (on Icarus) must fail on every one. Run from the repository r
 
     .venv/bin/python tb/mutate.py [--only TEXT]
 
-Each source file is restored after its run (also on errors or Ctrl-C). Prints KILLED / SURVIVED per
+Each source file is restored after its run (also on errors, Ctrl-C or SIGTERM). Prints KILLED / SURVIVED per
 mutation and exits 1 if any survived (or if a mutation's original text is gone: STALE).
 """
 
 from __future__ import annotations
 
+import argparse
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -93,14 +95,27 @@ MUTATIONS = [
 ]
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    only = args[args.index("--only") + 1] if "--only" in args else ""
+def _terminated(signum, frame):  # noqa: ARG001 (signal handler signature)
+    # SIGTERM (a job killed by a time limit) unwinds like Ctrl-C, so the finally below restores the file
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def main(argv: list[str] | None = None, mutations: list | None = None, root: Path = ROOT) -> int:
+    ap = argparse.ArgumentParser(prog="tb/mutate.py", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--only", default="", metavar="TEXT",
+                    help="run only the mutations whose description or file contains TEXT")
+    ap.add_argument("--list", action="store_true", help="print the mutations and their testbenches, run nothing")
+    args = ap.parse_args(argv)
+    only = args.only
+    signal.signal(signal.SIGTERM, _terminated)
     survived = 0
-    for what, rel, old, new, target in MUTATIONS:
+    for what, rel, old, new, target in MUTATIONS if mutations is None else mutations:
         if only not in what and only not in rel:
             continue
-        path = ROOT / rel
+        if args.list:
+            print(f"{what} ({rel}): {' '.join(target)}")
+            continue
+        path = root / rel
         src = path.read_text()
         if old not in src:
             print(f"STALE    {what}: the original text is no longer in {rel}")
@@ -108,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
             continue
         path.write_text(src.replace(old, new, 1))
         try:
-            r = subprocess.run([sys.executable, "-m", "pytest", "-p", "no:dash", "-x", "-q", *target], cwd=ROOT,
+            r = subprocess.run([sys.executable, "-m", "pytest", "-p", "no:dash", "-x", "-q", *target], cwd=root,
                                capture_output=True)
         finally:
             path.write_text(src)

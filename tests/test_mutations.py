@@ -21,3 +21,28 @@ def test_every_testbench_mutation_still_applies(mutation):
     assert text.count(original) == 1, f"{source}: the mutation's original text is not in the file exactly once"
     assert mutated != original
     assert (ROOT / selection[0].split("::")[0]).exists(), selection
+
+
+def test_a_killed_run_restores_the_mutated_source(tmp_path):
+    """A run stopped by SIGTERM (a time limit) while a mutation's testbench runs leaves the source as it was:
+    tb/mutate.py edits RTL in place, and a file left mutated would be committed by the next `git commit -a`."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    src = tmp_path / "rtl.v"
+    src.write_text("assign a = b;\n")
+    (tmp_path / "test_slow.py").write_text("import time\n\ndef test_slow():\n    time.sleep(60)\n")
+    script = (f"import importlib.util, sys\nfrom pathlib import Path\n"
+              f"spec = importlib.util.spec_from_file_location('m', {str(ROOT / 'tb' / 'mutate.py')!r})\n"
+              f"m = importlib.util.module_from_spec(spec); spec.loader.exec_module(m)\n"
+              f"sys.exit(m.main([], [('x', 'rtl.v', 'b;', 'c;', ['test_slow.py'])], Path({str(tmp_path)!r})))\n")
+    proc = subprocess.Popen([sys.executable, "-c", script])
+    deadline = time.monotonic() + 30
+    while src.read_text() == "assign a = b;\n" and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert src.read_text() == "assign a = c;\n", "the mutation was never applied"
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(timeout=30)
+    assert src.read_text() == "assign a = b;\n"
