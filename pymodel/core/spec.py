@@ -436,6 +436,15 @@ def core_latency(k_max: int) -> int:
 COLLECT_STAT_READOUT_START = 7
 
 
+# kmem_top's cycles per pass beyond the points, the components and the core (docs/registers.md): the trailer
+# record, the fixed hand-offs around the core (tb/kmem_top's throughput test measures N + 9K + LATENCY +
+# TRAILER + HANDOFF at full memory rate) and the slack the bound keeps for the memory model's latency
+PASS_TRAILER_CYCLES = 8
+PASS_HANDOFF_CYCLES = 36
+PASS_SLACK_CYCLES = 3
+
+
 def pass_cycle_bound(n: int, k: int, k_max: int) -> int:
-    """kmem_top, memory at full rate: a pass takes at most N + 9 K + LATENCY + 47 cycles."""
-    return n + 9 * k + core_latency(k_max) + 47
+    """kmem_top, memory at full rate: a pass takes at most N + 9 K + LATENCY + 47 cycles (47 = trailer 8 +
+    hand-offs 36 + slack 3)."""
+    return n + 9 * k + core_latency(k_max) + PASS_TRAILER_CYCLES + PASS_HANDOFF_CYCLES + PASS_SLACK_CYCLES
