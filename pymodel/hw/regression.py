@@ -4,7 +4,9 @@ odometry frames on the bit-exact model (sim "model"), which the RTL equals pass 
 
 Verilator runs the large cases on a K_MAX = 128 build (one per preset), Icarus the small ones on
 small builds; two worker processes, each owning its builds, so no build folder is shared. Prints a
-summary table and writes out/regression.json and out/regression.md; exits 1 if any case fails.
+summary table and writes out/regression.json and out/regression.md; exits 1 if any case fails. Every
+finished case is appended to out/regression.rows.jsonl at once, so a run stopped early keeps what it
+measured (`--rescore out/regression.rows.jsonl` tabulates it, `--resume` runs only the rest).
 
 The yardstick (docs/numerics.md sections 1 and 8): a preset with 8-bit points is compared with the
 float reference run with the variance floor of its grid (fixed.yardstick_floor_m: an 8-bit grid
@@ -167,11 +169,53 @@ def run_case(c: Case) -> dict:
     return score(row)
 
 
-def run_group(group: list[Case]) -> list[dict]:
+ROWS_FILE = "regression.rows.jsonl"
+
+
+def save_row(rows_path: Path, row: dict) -> None:
+    """Append one finished case to the run's rows file (one JSON object a line), under a lock: the two
+    workers share the file, and a run stopped before its table keeps every case it finished."""
+    import fcntl
+    import json
+
+    from ..apps.io import json_safe
+
+    line = json.dumps(json_safe(row)[0], allow_nan=False) + "\n"
+    with open(rows_path, "a+b") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        end = f.seek(0, 2)
+        if end:  # a line left unfinished by a killed run stays apart (load_rows skips it)
+            f.seek(end - 1)
+            if f.read(1) != b"\n":
+                f.write(b"\n")
+        f.write(line.encode())
+        f.flush()
+        fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def load_rows(rows_path: Path) -> list[dict]:
+    """The cases a rows file holds (a line cut short by a killed run is ignored)."""
+    import json
+
+    rows = []
+    if rows_path.is_file():
+        for line in rows_path.read_text().splitlines():
+            try:
+                rows.append(json.loads(line))
+            except json.JSONDecodeError:
+                continue
+    return rows
+
+
+def run_group(group: list[Case], rows_path: Path | None = None) -> list[dict]:
     out = []
     for c in group:
         r = run_case(c)
-        print(f"regression: {c.name}: {r['verdict']} ({r['wall_s']:.0f} s)", flush=True)
+        cyc = "/".join(f"{v:,}" for v in r.get("cycles_per_pass", [])) or "-"
+        print(f"regression: {c.name}: {r['verdict']} ({r['wall_s']:.0f} s; cycles per pass {cyc}; "
+              f"{r.get('mismatches', '-')} mismatches)", flush=True)
+        if rows_path is not None:
+            save_row(rows_path, r)
         out.append(r)
     return out
 
@@ -213,16 +257,35 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="two small cases (a smoke test of the harness)")
     ap.add_argument("--only", help="run only cases whose name contains this")
     ap.add_argument("--out-dir", default="out")
-    ap.add_argument("--rescore", metavar="JSON", help="re-apply the tolerances to a saved run's measurements")
+    ap.add_argument("--rescore", metavar="JSON",
+                    help="re-apply the tolerances to a saved run's measurements (regression.json, or the rows "
+                         f"file {ROWS_FILE} of a run that stopped early)")
+    ap.add_argument("--resume", action="store_true",
+                    help=f"keep the cases OUT_DIR/{ROWS_FILE} already holds (an earlier run that stopped) and "
+                         "run only the others; the table covers both")
     a = ap.parse_args(argv)
+    out = Path(a.out_dir)
     if a.rescore:
         import json
         import re
 
+        if a.rescore.endswith(".jsonl"):
+            saved_rows = load_rows(Path(a.rescore))
+            return report([score(r) for r in saved_rows], sum(r["wall_s"] for r in saved_rows), out)
         saved = json.loads(Path(a.rescore).read_text())
         wall = saved.get("wall_s") or float(re.search(r"(\d+) s$", saved["summary"]).group(1))
-        return report([score(r) for r in saved["rows"]], wall, Path(a.out_dir))
-    todo = [c for c in cases(a.quick) if not a.only or a.only in c.name]
+        return report([score(r) for r in saved["rows"]], wall, out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows_path = out / ROWS_FILE
+    wanted = [c for c in cases(a.quick) if not a.only or a.only in c.name]
+    names = {c.name for c in wanted}
+    kept = [r for r in load_rows(rows_path) if r["name"] in names] if a.resume else []
+    if not a.resume:
+        rows_path.unlink(missing_ok=True)
+    done = {r["name"] for r in kept}
+    todo = [c for c in wanted if c.name not in done]
+    if kept:
+        print(f"regression: {len(kept)} case(s) kept from {rows_path}: {', '.join(sorted(done))}", flush=True)
     # two workers; each owns whole builds (simulator, preset), so no build folder is used twice at once
     groups: dict[tuple, list[Case]] = {}
     for c in todo:
@@ -231,11 +294,13 @@ def main(argv=None) -> int:
     for g in sorted(groups.values(), key=len, reverse=True):
         min(halves, key=len).extend(g)
     t0 = time.perf_counter()
+    parts = [h for h in halves if h]
     with ProcessPoolExecutor(max_workers=2) as ex:
-        rows = [r for part in ex.map(run_group, [h for h in halves if h]) for r in part]
-    order = {c.name: i for i, c in enumerate(todo)}
+        rows = [r for part in ex.map(run_group, parts, [rows_path] * len(parts)) for r in part]
+    rows = [score(r) for r in kept] + rows
+    order = {c.name: i for i, c in enumerate(wanted)}
     rows.sort(key=lambda r: order[r["name"]])
-    return report(rows, time.perf_counter() - t0, Path(a.out_dir))
+    return report(rows, time.perf_counter() - t0 + sum(r["wall_s"] for r in kept), out)
 
 
 def report(rows: list[dict], wall: float, out: Path) -> int:
