@@ -65,3 +65,20 @@ def test_stat_of_a_hierarchy_counts_instances():
 """
     st = synth.parse_stat(text)
     assert (st["LUT"], st["FF"]) == (13, 1)
+
+
+def test_module_labels_name_parameterised_copies_by_module_and_parameters():
+    """make synth's per-module table names a $paramod copy by its module and decoded parameters (it once
+    printed "DATA_WIDTH=s32'00000000000000000000000010000000" as a module)."""
+    assert synth.module_label("$paramod\\axis_pingpong\\DATA_WIDTH=s32'00000000000000000000000010000000") == \
+        "axis_pingpong (DATA_WIDTH=128)"
+    assert synth.module_label("$paramod\\rnd_shift\\SH=s8'11111100\\MODE=fast") == "rnd_shift (SH=-4, MODE=fast)"
+    assert synth.module_label("$paramod$0123abcd\\calprob_pe") == "calprob_pe"
+    assert synth.module_label("\\kmem_regs") == synth.module_name("\\kmem_regs") == "kmem_regs"
+    copy = "$paramod\\axis_pingpong\\DATA_WIDTH=s32'00000000000000000000000001000000"
+    st = (f"=== {copy} ===\n\n   Number of cells: 3\n     LUT2   1\n     FDRE   2\n\n"
+          "=== top ===\n\n   Number of cells: 2\n     LUT3   1\n\n"
+          f"=== design hierarchy ===\n\n   top   1\n     {copy}   2\n\n   Number of wires: 0\n")
+    rows = {r["module"]: r for r in synth.parse_modules(st)}
+    assert rows["axis_pingpong (DATA_WIDTH=64)"]["instances"] == 2
+    assert rows["axis_pingpong (DATA_WIDTH=64)"]["FF"] == 2

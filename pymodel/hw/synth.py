@@ -94,6 +94,32 @@ def parse_stat(text: str) -> dict:
             "SRL": cells.get("SRL16E", 0) + cells.get("SRLC32E", 0), "cells": cells}
 
 
+def module_name(yosys_name: str) -> str:
+    """The module a Yosys module name stands for: \\axis_fifo, axis_fifo, a parameterised copy
+    $paramod\\axis_fifo\\DATA_WIDTH=... (its parameters after the name) or $paramod$<hash>\\axis_fifo."""
+    parts = yosys_name.split("\\")
+    return parts[1] if parts[0].startswith("$paramod") and len(parts) > 1 else parts[-1]
+
+
+def module_label(yosys_name: str) -> str:
+    """module_name, with the parameters a $paramod copy's name carries, their values decoded:
+    "axis_pingpong (DATA_WIDTH=128)" for $paramod\\axis_pingpong\\DATA_WIDTH=s32'0...010000000."""
+    parts = yosys_name.split("\\")
+    params = []
+    if parts[0].startswith("$paramod") and len(parts) > 2:
+        for p in parts[2:]:
+            key, _, val = p.partition("=")
+            m = re.fullmatch(r"(s?)(\d+)'([01]+)", val)
+            if m:
+                v = int(m.group(3), 2)
+                if m.group(1) and m.group(3)[0] == "1":
+                    v -= 1 << int(m.group(2))
+                val = str(v)
+            params.append(f"{key}={val}")
+    name = module_name(yosys_name)
+    return f"{name} ({', '.join(params)})" if params else name
+
+
 def parse_modules(text: str) -> list[dict]:
     """Per-module counts of a hierarchical stat (one instance each) with the number of instances
     in the whole design (the hierarchy's counts multiplied down from the top)."""
@@ -114,7 +140,7 @@ def parse_modules(text: str) -> list[dict]:
     rows = []
     for name, st in stats.items():
         cells = st["cells"]
-        rows.append({"module": name.split("\\")[-1], "instances": instances.get(name, 0), "LUT": st["LUT"],
+        rows.append({"module": module_label(name), "instances": instances.get(name, 0), "LUT": st["LUT"],
                      "FF": st["FF"], "DSP": st["DSP"], "SRL": st["SRL"], "RAMB18": cells.get("RAMB18E2", 0),
                      "RAMB36": cells.get("RAMB36E2", 0)})
     return sorted(rows, key=lambda r: -r["instances"] * r["LUT"])

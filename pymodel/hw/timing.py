@@ -560,19 +560,13 @@ def instance_types(hier: dict, top: str) -> dict[str, str]:
     """{"dut gen_pe[0].pe_inst": "calprob_pe", ...} from an unflattened Yosys JSON (after hierarchy)."""
     mods = hier["modules"]
 
-    def base(name: str) -> str:
-        # Yosys' names: \axis_fifo, axis_fifo, or a parameterised copy, $paramod\axis_fifo\DATA_WIDTH=...
-        # (its parameters after the name) or $paramod$<hash>\axis_fifo
-        parts = name.split("\\")
-        return parts[1] if parts[0].startswith("$paramod") and len(parts) > 1 else parts[-1]
-
     out: dict[str, str] = {}
 
     def walk(mname: str, prefix: list[str]) -> None:
         for cname, c in mods[mname]["cells"].items():
             if c["type"] in mods:
                 path = prefix + [cname]
-                out[" ".join(path)] = base(c["type"])
+                out[" ".join(path)] = synth.module_name(c["type"])
                 walk(c["type"], path)
 
     walk(top, [])
