@@ -10,6 +10,7 @@ mutation and exits 1 if any survived (or if a mutation's original text is gone: 
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import subprocess
 import sys
@@ -122,12 +123,20 @@ def main(argv: list[str] | None = None, mutations: list | None = None, root: Pat
             survived += 1
             continue
         path.write_text(src.replace(old, new, 1))
+        # the testbench in a process group of its own, so that an interrupted run stops the simulator too
+        proc = subprocess.Popen([sys.executable, "-m", "pytest", "-p", "no:dash", "-x", "-q", *target], cwd=root,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         try:
-            r = subprocess.run([sys.executable, "-m", "pytest", "-p", "no:dash", "-x", "-q", *target], cwd=root,
-                               capture_output=True)
+            returncode = proc.wait()
+        except KeyboardInterrupt:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+            path.write_text(src)
+            print(f"interrupted during '{what}': {rel} restored", flush=True)
+            return 130
         finally:
             path.write_text(src)
-        killed = r.returncode != 0
+        killed = returncode != 0
         survived += not killed
         print(f"{'KILLED  ' if killed else 'SURVIVED'} {what} ({rel})", flush=True)
     return 1 if survived else 0

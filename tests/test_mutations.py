@@ -33,7 +33,12 @@ def test_a_killed_run_restores_the_mutated_source(tmp_path):
 
     src = tmp_path / "rtl.v"
     src.write_text("assign a = b;\n")
-    (tmp_path / "test_slow.py").write_text("import time\n\ndef test_slow():\n    time.sleep(60)\n")
+    # the testbench starts a child of its own (as pytest starts the simulator), which must not outlive the run
+    (tmp_path / "test_slow.py").write_text(
+        "import subprocess, sys, time\n\ndef test_slow():\n"
+        f"    p = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)'])\n"
+        f"    open({str(tmp_path / 'child.pid')!r}, 'w').write(str(p.pid))\n"
+        "    time.sleep(60)\n")
     script = (f"import importlib.util, sys\nfrom pathlib import Path\n"
               f"spec = importlib.util.spec_from_file_location('m', {str(ROOT / 'tb' / 'mutate.py')!r})\n"
               f"m = importlib.util.module_from_spec(spec); spec.loader.exec_module(m)\n"
@@ -43,6 +48,15 @@ def test_a_killed_run_restores_the_mutated_source(tmp_path):
     while src.read_text() == "assign a = b;\n" and time.monotonic() < deadline:
         time.sleep(0.05)
     assert src.read_text() == "assign a = c;\n", "the mutation was never applied"
+    pid_file = tmp_path / "child.pid"
+    while not pid_file.exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.2)
+    child = int(pid_file.read_text())
     proc.send_signal(signal.SIGTERM)
-    proc.wait(timeout=30)
+    assert proc.wait(timeout=30) == 130
     assert src.read_text() == "assign a = b;\n"
+    # the simulator's stand-in was stopped with its testbench (gone, or a zombie waiting for init to reap it)
+    stat = Path(f"/proc/{child}/stat")
+    time.sleep(0.5)
+    assert not stat.exists() or stat.read_text().rsplit(")", 1)[1].split()[0] == "Z"

@@ -243,13 +243,14 @@ async def run_test_throughput(dut):
         tb.load_points(z)
         tb.load_params(fp)
         await tb.program(n, k_max, ip.pass_registers(tb.pr, fp, "km" if alg else "em"))
+        bound = spec.pass_cycle_bound(n, k_max, k_max)
         t0 = cocotb.utils.get_sim_time("ns")
         await tb.start(alg)
-        await RisingEdge(dut.irq)
+        # bounded, so that a pass that never ends (a lost point: tb/mutate.py's buffer mutation) fails the test
+        await with_timeout(RisingEdge(dut.irq), 2 * bound * tb.period_ns, "ns")
         edges = int(round((cocotb.utils.get_sim_time("ns") - t0) / tb.period_ns))
         cycles = await tb.read_reg("CYCLES")
         await tb.write_regs(STATUS=DONE)
-        bound = spec.pass_cycle_bound(n, k_max, k_max)
         dut._log.info("alg=%d: N=%d K=%d: CYCLES=%d, START-to-irq %d edges, bound %d", alg, n, k_max, cycles,
                       edges, bound)
         assert cycles <= bound, f"CYCLES {cycles} > bound {bound}"
