@@ -18,7 +18,7 @@ import cocotb
 import fcov
 import numpy as np
 import pytest
-from cocotb.triggers import ClockCycles, RisingEdge
+from cocotb.triggers import ClockCycles, RisingEdge, with_timeout
 from cocotbext.axi import AxiResp
 from common import pause, random_params, random_points, run_module
 from kmem_ps import ERR_MASK, KmemPS, assert_stats_equal, model_stats
