@@ -60,3 +60,15 @@ def test_a_killed_run_restores_the_mutated_source(tmp_path):
     stat = Path(f"/proc/{child}/stat")
     time.sleep(0.5)
     assert not stat.exists() or stat.read_text().rsplit(")", 1)[1].split()[0] == "Z"
+
+
+def test_readme_counts_the_mutations():
+    """README's tools table says how many mutations tb/mutate.py holds (it once said 23 of 26)."""
+    import re
+
+    units = ["", "-one", "-two", "-three", "-four", "-five", "-six", "-seven", "-eight", "-nine"]
+    words = {f"{tens}{u}": n + i for tens, n in (("twenty", 20), ("thirty", 30), ("forty", 40))
+             for i, u in enumerate(units)}
+    m = re.search(r"tb/mutate\.py[^|]*\| mutation check: ([a-z-]+) deliberate", (ROOT / "README.md").read_text())
+    assert m, "README's row for tb/mutate.py not found"
+    assert words.get(m.group(1)) == len(mutate.MUTATIONS), (m.group(1), len(mutate.MUTATIONS))
