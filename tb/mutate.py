@@ -1,7 +1,7 @@
 """Mutation check of the testbenches: each mutation below breaks one behaviour of the RTL, and the
 testbench it names (on Icarus) must fail on every one. Run from the repository root:
 
-    .venv/bin/python tb/mutate.py [--only TEXT]
+    .venv/bin/python tb/mutate.py [--only TEXT] [--list]
 
 Each source file is restored after its run (also on errors, Ctrl-C or SIGTERM). Prints KILLED / SURVIVED per
 mutation and exits 1 if any survived (or if a mutation's original text is gone: STALE).

@@ -52,3 +52,17 @@ def test_rescore_reads_a_rows_file(small_matrix, tmp_path):
     table = json.loads((out / "regression.json").read_text())
     assert [r["name"] for r in table["rows"]] == ["blobs-2"]
     assert table["summary"].startswith("1 cases:")
+
+
+def test_resume_drops_rows_measured_on_other_sources(small_matrix, tmp_path, capsys):
+    regression.main(["--out-dir", str(tmp_path), "--only", "blobs-0"])
+    rows_file = tmp_path / regression.ROWS_FILE
+    (row,) = regression.load_rows(rows_file)
+    assert row["source_digest"] == regression.source_digest()
+    row["source_digest"] = "another-rtl"
+    rows_file.write_text(json.dumps(row) + "\n")
+    capsys.readouterr()
+    regression.main(["--out-dir", str(tmp_path), "--only", "blobs-0", "--resume"])
+    assert "not kept" in capsys.readouterr().out
+    (again,) = [r for r in regression.load_rows(rows_file) if r["source_digest"] != "another-rtl"]
+    assert again["name"] == "blobs-0"

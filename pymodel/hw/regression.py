@@ -136,7 +136,7 @@ def run_case(c: Case) -> dict:
 
     t0 = time.perf_counter()
     pts, _ = points_of(c)
-    row = {**asdict(c), "n_points": int(pts.shape[0]), "ok": False}
+    row = {**asdict(c), "n_points": int(pts.shape[0]), "ok": False, "source_digest": source_digest()}
     try:
         if c.sim == "model":
             res = fixed.fit(pts, c.k, c.preset, c.km_iters, c.em_iters)
@@ -170,6 +170,24 @@ def run_case(c: Case) -> dict:
 
 
 ROWS_FILE = "regression.rows.jsonl"
+
+
+def source_digest() -> str:
+    """A digest of what a case's result depends on: the RTL, the testbench's PS and the model (rtl/, tb/,
+    pymodel/core/, pymodel/hw/cosim.py). A row is kept by --resume only under the same digest, so a
+    resumed table never mixes two versions of the RTL."""
+    import hashlib
+
+    h = hashlib.sha256()
+    root = paths.REPO
+    files = [*sorted((root / "rtl").rglob("*")), *sorted(p for p in (root / "tb").rglob("*.py")
+                                                        if "sim_build" not in p.parts),
+             *sorted((root / "tb" / "hdl").rglob("*.v")), *sorted((root / "pymodel" / "core").rglob("*.py")),
+             root / "pymodel" / "hw" / "cosim.py"]
+    for f in files:
+        if f.is_file():
+            h.update(str(f.relative_to(root)).encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
 
 
 def save_row(rows_path: Path, row: dict) -> None:
@@ -279,7 +297,13 @@ def main(argv=None) -> int:
     rows_path = out / ROWS_FILE
     wanted = [c for c in cases(a.quick) if not a.only or a.only in c.name]
     names = {c.name for c in wanted}
+    digest = source_digest()
     kept = [r for r in load_rows(rows_path) if r["name"] in names] if a.resume else []
+    stale = sorted(r["name"] for r in kept if r.get("source_digest") != digest)
+    if stale:
+        print(f"regression: not kept (measured on other sources than these, {digest}): {', '.join(stale)}",
+              flush=True)
+        kept = [r for r in kept if r["name"] not in stale]
     if not a.resume:
         rows_path.unlink(missing_ok=True)
     done = {r["name"] for r in kept}
