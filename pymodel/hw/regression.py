@@ -229,13 +229,17 @@ def run_group(group: list[Case], rows_path: Path | None = None) -> list[dict]:
     out = []
     for c in group:
         r = run_case(c)
-        cyc = "/".join(f"{v:,}" for v in r.get("cycles_per_pass", [])) or "-"
-        print(f"regression: {c.name}: {r['verdict']} ({r['wall_s']:.0f} s; cycles per pass {cyc}; "
+        print(f"regression: {c.name}: {r['verdict']} ({r['wall_s']:.0f} s; cycles per pass {cycles_text(r)}; "
               f"{r.get('mismatches', '-')} mismatches)", flush=True)
         if rows_path is not None:
             save_row(rows_path, r)
         out.append(r)
     return out
+
+
+def cycles_text(row: dict) -> str:
+    """A case's distinct cycles per pass, as the table and the progress lines print them."""
+    return "/".join(f"{c:,}" for c in row.get("cycles_per_pass", [])) or "—"
 
 
 def table(rows: list[dict]) -> str:
@@ -247,7 +251,7 @@ def table(rows: list[dict]) -> str:
             lines.append(f"| {r['name']} | {r['sim']} | {r['n_points']} | {r['k']} | | | | | | | | | | "
                          f"{r['wall_s']:.0f} | **FAILED**: {r['error'][:80]} |")
             continue
-        cyc = "/".join(f"{c:,}" for c in r["cycles_per_pass"]) or "—"
+        cyc = cycles_text(r)
         mism = r["mismatches"] if r["sim"] != "model" else "—"
         star_f = "*" if r["yardstick"] == "float" else ""
         extra = ""
