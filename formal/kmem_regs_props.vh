@@ -129,6 +129,7 @@ always @(*) begin
         if (req_valid_reg) begin
             assert(32'(req_cfg_reg) + 32'(req_status_reg) + 32'(req_ro_reg) <= 1);
             assert(req_cfg_reg == (req_sel_reg != 0) && $onehot0(req_sel_reg));
+            assert(req_start_reg == (req_sel_reg[W_CTRL] && req_strb_reg[0] && req_data_reg[CTRL_START]));
         end
         assert(f_rd_out <= 2'd1 && (s_axil_rvalid || rd_held_reg || rd_sel_reg) == (f_rd_out == 2'd1));
         assert(32'(s_axil_rvalid) + 32'(rd_held_reg) + 32'(rd_sel_reg) <= 1);

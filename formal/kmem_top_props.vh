@@ -12,7 +12,7 @@
 // free after.
 // Asserted:
 //   S1 BUSY is high exactly when the sequencer is not idle, and its state is a legal one, the
-//      phase flags (in_param_reg, in_points_reg) equal to it;
+//      phase flags (in_param_reg, in_points_reg, in_abort_reg; can_cancel_reg) equal to it;
 //   S2 while idle (DONE given, or never started), nothing is requested on AR, AW or W and nothing
 //      is owed: every beat requested was returned, every burst written was answered;
 //   S3 a pass refused by the configuration check (ERR_CFG) makes no memory access;
@@ -147,7 +147,9 @@ end
 always @(*) begin
     if (f_past_valid && !rst) begin
         assert(busy_reg == (state_reg != S_IDLE));                                       // S1
-        assert(in_param_reg == (state_reg == S_PARAM) && in_points_reg == (state_reg == S_POINTS));
+        assert(in_param_reg == (state_reg == S_PARAM) && in_points_reg == (state_reg == S_POINTS)
+               && in_abort_reg == (state_reg == S_ABORT));
+        assert(can_cancel_reg == ((in_param_reg || in_points_reg) && !wr_started_reg));
         assert(state_reg <= S_CHECK);
         if (!busy_reg) begin
             assert(!m_axi_arvalid && !m_axi_awvalid && !m_axi_wvalid);                    // S2
@@ -183,6 +185,8 @@ always @(*) begin
         end
         if (wr_start) begin
             assert(!wr_busy && stat_beats != 0);
+            // started on the last point: every beat requested has returned, none with an error
+            assert(f_r_due == 0 && !m_axi_arvalid && !dma_err && in_points_reg);
             assert((stat_addr[ADDR_WIDTH-1:0] & ADDR_WIDTH'(BYTES - 1)) == 0);
             assert({1'b0, stat_addr[ADDR_WIDTH-1:0]} + ((ADDR_WIDTH+1)'(stat_beats) << BSH)
                    <= (ADDR_WIDTH+1)'(1) << ADDR_WIDTH);

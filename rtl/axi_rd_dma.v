@@ -249,20 +249,27 @@ end
 // The credit: its sum is formed from registers and the request only selects, so the request logic
 // is not in front of an adder. A slot popped from the FIFO returns to the credit a cycle later
 // (pop_d_reg), which keeps the pop's handshake logic out of the adder too: the credit is then at
-// most one slot low, never high. (The outstanding count keeps R's handshake, which arrives late,
-// as the last term: a selected sum with it in front measured a worse path.)
+// most one slot low, never high. The outstanding count likewise: its sum with the length is formed
+// from registers and selected by the request; R's handshake, which arrives late, stays its last
+// term (a selected sum with it in front measured a worse path).
 reg pop_d_reg;
 wire [CW-1:0] credit_back = credit_reg + CW'(pop_d_reg);
+wire [CW-1:0] pending_up = pending_reg + CW'(len);
 
 always @(posedge clk) begin
     pop_d_reg <= fifo_pop;
     credit_reg <= issue ? credit_back - CW'(len) : credit_back;
-    pending_reg <= pending_reg + (issue ? CW'(len) : {CW{1'b0}}) - CW'(r_take);
+    pending_reg <= (issue ? pending_up : pending_reg) - CW'(r_take);
     landed_reg <= r_take;
 
-    if (issue) begin
+    // The AR register's address and length follow the next request's whenever the register is free,
+    // so they are taken on the issue edge without the issue as their enable (48 loads fewer on the
+    // request's net); they are read only with ARVALID, and held with it.
+    if (!arvalid_reg || m_axi_arready) begin
         araddr_reg <= addr_reg;
         arlen_reg <= 8'(len - 1'b1);
+    end
+    if (issue) begin
         arvalid_reg <= 1'b1;
         addr_reg <= addr_after;
         req_left_reg <= req_left_reg - LEN_WIDTH'(len);

@@ -175,6 +175,10 @@ endfunction
 reg req_valid_reg;
 reg [W_REGS-1:0] req_sel_reg;
 reg req_cfg_reg, req_status_reg, req_ro_reg;  // a configuration register, STATUS, read-only
+// the held write sets CTRL.START (a write to CTRL, its byte 0 enabled, with the START bit), decoded
+// when it is taken: START's next value is then one gate from registers (the held write, busy, START
+// itself), not behind the configuration write enable, whose fanout is every configuration register
+reg req_start_reg;
 reg [31:0] req_data_reg;
 reg [3:0] req_strb_reg;
 
@@ -201,11 +205,12 @@ wire cfg_ok = app && !busy_now;  // a configuration write applies (its select sa
 wire [31:0] wd = req_data_reg & wmask;
 
 always @(posedge clk) begin
-    start_reg <= 1'b0;
+    start_reg <= cfg_ok && req_start_reg;
 
     if (wr) begin
         req_sel_reg <= cfg_select(waddr);
         req_cfg_reg <= cfg_select(waddr) != {W_REGS{1'b0}};
+        req_start_reg <= waddr == REG_CTRL && s_axil_wstrb[0] && s_axil_wdata[CTRL_START];
         req_status_reg <= waddr == REG_STATUS;
         req_ro_reg <= read_only(waddr);
         req_data_reg <= s_axil_wdata;
@@ -222,7 +227,6 @@ always @(posedge clk) begin
 
     if (cfg_ok) begin
         if (req_sel_reg[W_CTRL] && req_strb_reg[0]) begin
-            start_reg <= req_data_reg[CTRL_START];
             alg_reg <= req_data_reg[CTRL_ALG];
             irq_en_reg <= req_data_reg[CTRL_IRQ_EN];
         end

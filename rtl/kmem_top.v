@@ -276,12 +276,21 @@ reg [2:0] state_reg;
 // state): the beat slice's consumer select and the consumers' TVALID then come from a register,
 // not from a compare of the state in front of the slice's 129 register enables
 reg in_param_reg, in_points_reg;
+// state_reg == S_ABORT, in a register of its own too: the datapath's reset (dp_rst) is then one OR
+// of two registers, not a compare of the state, in front of CollectStat's accumulator clear and
+// every datapath register's reset
+reg in_abort_reg;
+// (in_param_reg || in_points_reg) && !wr_started_reg, kept with them: a read error can cancel the
+// pass (dma_cancel is then one gate from registers in front of the read engine's cancel logic)
+reg can_cancel_reg;
 reg wr_started_reg;
 reg [KW+3:0] word_cnt_reg;
 
 wire dma_busy, dma_err, pl_busy, up_busy, wr_busy, wr_err;
 wire core_valid, core_ready, core_last;
 wire [63:0] core_data;
+wire [3*BW_Z-1:0] pt_data;
+wire pt_last, pt_valid, pt_ready;
 
 wire go = state_reg == S_CHECK && cfg_ok;
 wire param_done = in_param_reg && !dma_err && !dma_busy && !pl_busy;
@@ -292,16 +301,28 @@ wire param_done = in_param_reg && !dma_err && !dma_busy && !pl_busy;
 wire dma_start = go || param_done;
 wire [ADDR_WIDTH-1:0] dma_addr = in_param_reg ? pts_addr[ADDR_WIDTH-1:0] : par_addr[ADDR_WIDTH-1:0];
 wire [LEN_WIDTH-1:0] dma_beats = in_param_reg ? pts_beats : par_beats;
-// A read error cancels the pass before the writer starts. It cannot come later: the core presents
-// its statistics only after the last point, so after the last read response, and the error flag
-// is set on the response itself (more than LATENCY cycles earlier).
-wire dma_cancel = (in_param_reg || in_points_reg) && dma_err && !wr_started_reg;
-wire wr_start = in_points_reg && !wr_started_reg && !dma_err && core_valid;
-wire dp_rst = rst || state_reg == S_ABORT;
+// A read error cancels the pass before the writer starts. It cannot come later: the writer starts
+// on the pass's last point into the core, so after the last read response, and the error flag is
+// set on the response itself (a few cycles earlier: the beat still passes the read engine's FIFO,
+// the beat buffer and point_unpack).
+wire dma_cancel = can_cancel_reg && dma_err;
+// The writer is started from a register, set on the edge that gives the core the pass's last point
+// (and wr_started_reg with it): every read response has then arrived, so the read error flag is
+// final (a pass that saw one was cancelled before), and the core presents its statistics only
+// after that point (LATENCY + 7 cycles later in kmem_core.v; at any later cycle in its contract,
+// formal/kmem_core_abs.v). Started there, the writer has its first burst length formed when the
+// first word reaches it. (Started by the core's first word, as it was before issue 12's twelfth
+// round, the start's fanout into every count of the writer hung on the core's TVALID and the read
+// error flag: make timing's worst path of the IP then.)
+wire pt_last_take = pt_valid && pt_ready && pt_last;
+reg wr_start_reg;
+wire wr_start = wr_start_reg;
+wire dp_rst = rst || in_abort_reg;
 
 always @(posedge clk) begin
     pass_begin_reg <= 1'b0;
     pass_end_reg <= 1'b0;
+    wr_start_reg <= 1'b0;
     if (busy_reg) begin
         cycles_reg <= cycles_reg + 1'b1;
     end
@@ -333,10 +354,13 @@ always @(posedge clk) begin
             err_cfg_reg <= !cfg_ok;
             state_reg <= cfg_ok ? S_PARAM : S_END;
             in_param_reg <= cfg_ok;
+            can_cancel_reg <= cfg_ok;
         end
         S_PARAM: begin
             if (dma_cancel) begin
                 state_reg <= S_ABORT;
+                in_abort_reg <= 1'b1;
+                can_cancel_reg <= 1'b0;
                 in_param_reg <= 1'b0;
             end else if (param_done) begin
                 state_reg <= S_POINTS;
@@ -347,10 +371,17 @@ always @(posedge clk) begin
         S_POINTS: begin
             if (dma_cancel) begin
                 state_reg <= S_ABORT;
+                in_abort_reg <= 1'b1;
+                can_cancel_reg <= 1'b0;
                 in_points_reg <= 1'b0;
-            end else if (wr_start) begin
-                wr_started_reg <= 1'b1;
-            end else if (wr_started_reg && !wr_busy) begin
+            end else if (!wr_started_reg) begin
+                if (pt_last_take) begin  // dma_err would have taken the branch above
+                    wr_start_reg <= 1'b1;
+                    wr_started_reg <= 1'b1;
+                    can_cancel_reg <= 1'b0;
+                end
+            end else if (!wr_start_reg && !wr_busy) begin
+                // the writer's busy rises the cycle after its start: not done in that cycle
                 err_wr_reg <= wr_err;
                 state_reg <= S_END;
                 in_points_reg <= 1'b0;
@@ -360,6 +391,7 @@ always @(posedge clk) begin
             err_rd_reg <= 1'b1;
             if (!dma_busy) begin
                 state_reg <= S_END;
+                in_abort_reg <= 1'b0;
             end
         end
         default: begin  // S_END
@@ -373,6 +405,8 @@ always @(posedge clk) begin
         state_reg <= S_IDLE;
         in_param_reg <= 1'b0;
         in_points_reg <= 1'b0;
+        in_abort_reg <= 1'b0;
+        can_cancel_reg <= 1'b0;
         busy_reg <= 1'b0;
         pass_begin_reg <= 1'b0;
         pass_end_reg <= 1'b0;
@@ -380,6 +414,7 @@ always @(posedge clk) begin
         err_rd_reg <= 1'b0;
         err_wr_reg <= 1'b0;
         wr_started_reg <= 1'b0;
+        wr_start_reg <= 1'b0;
         cycles_reg <= 32'd0;
         dropped_reg <= 32'd0;
         word_cnt_reg <= {(KW+4){1'b0}};
@@ -445,9 +480,6 @@ param_load #(
 );
 
 // ---------------------------------------------------------------- GetData: points
-wire [3*BW_Z-1:0] pt_data;
-wire pt_last, pt_valid, pt_ready;
-
 point_unpack #(
     .DATA_WIDTH(DATA_WIDTH), .BW_Z(BW_Z), .EB(EBZ), .N_WIDTH(NW)
 ) point_unpack_inst (

@@ -440,11 +440,11 @@ COLLECT_STAT_READOUT_START = 7
 # record, the fixed hand-offs around the core (tb/kmem_top's throughput test measures N + 9K + LATENCY +
 # TRAILER + HANDOFF at full memory rate) and the slack the bound keeps for the memory model's latency
 PASS_TRAILER_CYCLES = 8
-PASS_HANDOFF_CYCLES = 36
+PASS_HANDOFF_CYCLES = 35
 PASS_SLACK_CYCLES = 3
 
 
 def pass_cycle_bound(n: int, k: int, k_max: int) -> int:
-    """kmem_top, memory at full rate: a pass takes at most N + 9 K + LATENCY + 47 cycles (47 = trailer 8 +
-    hand-offs 36 + slack 3)."""
+    """kmem_top, memory at full rate: a pass takes at most N + 9 K + LATENCY + 46 cycles (46 = trailer 8 +
+    hand-offs 35 + slack 3)."""
     return n + 9 * k + core_latency(k_max) + PASS_TRAILER_CYCLES + PASS_HANDOFF_CYCLES + PASS_SLACK_CYCLES

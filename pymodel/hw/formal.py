@@ -155,7 +155,9 @@ MUTATIONS = [
      "        tail_reg <= 1'b1;", "        tail_reg <= 1'b0;", False),
     # kmem_top's sequencer (bounded: its job is BMC)
     ("DONE before the last write response", "kmem_top.sby:bmc", "kmem_top.v",
-     "end else if (wr_started_reg && !wr_busy) begin", "end else if (wr_started_reg) begin", False),
+     "end else if (!wr_start_reg && !wr_busy) begin", "end else if (!wr_start_reg) begin", False),
+    ("DONE tested in the writer's start cycle (its busy not yet risen)", "kmem_top.sby:bmc", "kmem_top.v",
+     "end else if (!wr_start_reg && !wr_busy) begin", "end else if (!wr_busy) begin", False),
     ("a refused configuration still read", "kmem_top.sby:bmc", "kmem_top.v",
      "state_reg <= cfg_ok ? S_PARAM : S_END;", "state_reg <= S_PARAM;", False),
     ("K = 0 passes the configuration check", "kmem_top.sby:bmc", "kmem_top.v",
