@@ -189,6 +189,7 @@ assign s_axil_bvalid = bvalid_reg;
 assign s_axil_bresp = bresp_reg;
 
 wire [REGS_ADDR_WIDTH-1:0] waddr = {s_axil_awaddr[REGS_ADDR_WIDTH-1:2], 2'b00};
+wire [W_REGS-1:0] wsel = cfg_select(waddr);  // the write's configuration register, decoded once
 
 function [31:0] merge;
     input [31:0] old, data, mask;
@@ -208,9 +209,9 @@ always @(posedge clk) begin
     start_reg <= cfg_ok && req_start_reg;
 
     if (wr) begin
-        req_sel_reg <= cfg_select(waddr);
-        req_cfg_reg <= cfg_select(waddr) != {W_REGS{1'b0}};
-        req_start_reg <= waddr == REG_CTRL && s_axil_wstrb[0] && s_axil_wdata[CTRL_START];
+        req_sel_reg <= wsel;
+        req_cfg_reg <= wsel != {W_REGS{1'b0}};
+        req_start_reg <= wsel[W_CTRL] && s_axil_wstrb[0] && s_axil_wdata[CTRL_START];
         req_status_reg <= waddr == REG_STATUS;
         req_ro_reg <= read_only(waddr);
         req_data_reg <= s_axil_wdata;

@@ -255,6 +255,8 @@ def test_quick_flow(tmp_path):
     ns = [p["total_ns"] for p in tp]
     assert len({p["to"] for p in tp}) == len(tp) and ns == sorted(ns, reverse=True)
     assert max(p["total_ns"] for p in pe["worst_by_stage"].values()) == tp[0]["total_ns"]
+    # every seed's worst path is kept, the median seed's being the design's critical path
+    assert len(pe["critical_by_seed"]) == len(pe["fmax_by_seed"]) and pe["critical_by_seed"][pe["paths_seed"] - 1] == cp
     # the harness's four pins where HARNESS_PINS says: the left edge's I/O tile at row 47
     for d in (ref, pe):
         assert sorted(d["harness_pins"]) == sorted(timing.HARNESS_PINS)

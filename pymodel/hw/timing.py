@@ -39,7 +39,8 @@ up in a critical path as `dut.<port>`.)
         [--pin-site left|right|none] [--freq MHZ] [--pack-mult-output] [--nextpnr-arg ARG ...]
 
 Writes out/timing/summary.json: ``fmax_mhz`` per placed design, the reference's under
-``reference``, ``logic_levels`` per module, and each design's critical path, its ten worst paths
+``reference``, ``logic_levels`` per module, and each design's critical path (of its median seed;
+every seed's: ``critical_by_seed``), its ten worst paths
 into different registers (``top_paths``) and its worst path into each stage (``worst_by_stage``),
 from the routed SDF (pymodel/hw/sdf_paths.py; checked against nextpnr's own critical path).
 """
@@ -476,6 +477,7 @@ def ecp5(work: Path, top: str, params: dict, seeds: int = 1, pack_mult: bool = T
             "harness_pins": placed["harness_pins"],
             "placement": {k: v for k, v in placed.items() if k != "harness_pins"},
             "fmax_mhz": med, "fmax_by_seed": [r["fmax_mhz"] for r in runs], "critical_path": crit,
+            "critical_by_seed": [r["critical"] for r in runs],
             "top_paths": mid["paths"]["top_paths"], "worst_by_stage": mid["paths"]["worst_by_stage"],
             "paths_seed": mid["seed"],
             "utilization": util, "ebr_outreg_packed": packed,
@@ -744,6 +746,8 @@ def main(argv=None) -> int:
                   f"{d['median']:g} tiles (median; max {d['max']}) from the farthest load of their products; "
                   f"fabric rows {pl['fabric_rows_p10_p50_p90']} (10th/50th/90th percentile)")
         if top in ("kmem_core", "kmem_top"):
+            for seed, (fm, c) in enumerate(zip(r["fmax_by_seed"], r["critical_by_seed"], strict=True), start=1):
+                print(f"  seed {seed} ({fm:g} MHz), its worst path: {c['total_ns']:.3f} ns  {_fmt_path(c)}")
             print(f"  the {len(r['top_paths'])} worst paths of seed {r['paths_seed']}, one per endpoint register:")
             for p in r["top_paths"]:
                 print(f"    {p['total_ns']:6.3f} ns  [{p['to_stage']}] {_fmt_path(p)}")
