@@ -143,8 +143,7 @@ def main(argv: list[str] | None = None, mutations: list | None = None, root: Pat
         except KeyboardInterrupt:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-            path.write_text(src)
-            print(f"interrupted during '{what}': {rel} restored", flush=True)
+            print(f"interrupted during '{what}': restoring {rel}", flush=True)
             return 130
         finally:
             path.write_text(src)

@@ -225,10 +225,11 @@ def placement(placed: dict) -> dict:
             if c.get("port_directions", {}).get(pname) == "input":
                 for b in _bits(bits):
                     sinks[b].append(name)
-    far = []
+    far, mult_rows = [], set()
     for c in cells.values():
         if c["type"] != "MULT18X18D" or (xy := _xy(c)) is None:
             continue
+        mult_rows.add(xy[1])
         loads = [_xy(cells[s_]) for pname, bits in c["connections"].items() if re.fullmatch(r"P\d+", pname)
                  for b in _bits(bits) for s_ in sinks.get(b, [])]
         far.append(max((abs(x - xy[0]) + abs(y - xy[1]) for x, y in filter(None, loads)), default=0))
@@ -236,7 +237,7 @@ def placement(placed: dict) -> dict:
     out = {"harness_pins": pins}
     if far:
         out["mult_to_farthest_load_tiles"] = {"median": statistics.median(far), "max": max(far), "blocks": len(far)}
-        out["mult_rows"] = sorted({_xy(c)[1] for c in cells.values() if c["type"] == "MULT18X18D" and _xy(c)})
+        out["mult_rows"] = sorted(mult_rows)
     if rows:
         out["fabric_rows_p10_p50_p90"] = [rows[len(rows) // 10], rows[len(rows) // 2], rows[9 * len(rows) // 10]]
     return out
