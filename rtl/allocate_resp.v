@@ -19,10 +19,10 @@
  * Both trees run on every point; alg (held for a pass) picks the key and the result.
  * One point per clock; the pipeline advances when its output register is free
  * (backpressure stalls it, nothing is lost). tlast passes through.
- * Latency: LATENCY = LEVELS + 23 cycles, LEVELS = clog2(K_MAX): one input
- * register, LEVELS tree levels, 18 reciprocal stages, four output stages
- * (the product's operands, product, shift, rounding: each within 8 logic
- * levels, make timing).
+ * Latency: LATENCY = LEVELS + 24 cycles, LEVELS = clog2(K_MAX): one input
+ * register, LEVELS tree levels, 18 reciprocal stages, five output stages
+ * (the product's operands, product, the shift's coarse step, its rounding,
+ * the result: each within 8 logic levels, make timing).
  */
 module allocate_resp #
 (
@@ -236,19 +236,21 @@ wire        rq_live = rq_user[SIDE_W + IXW];
 wire unused = &{1'b0, rq_tlast_unused, rq_data[23:22]};
 // verilator lint_on UNUSED
 
-// ---------------------------------------------------------------- output: r, in four stages
+// ---------------------------------------------------------------- output: r, in five stages
 // o1: the products' operands g_k and q (a DSP's input registers: nothing but a register feeds a
-// multiplier) and the shift; o2: the products g_k q (with their register) and the selects; o3: their
-// shift (rtl/rnd_shift.v's register); o4, the output register: r_k = sat(rnd(g_k q, r_shift), BW_R).
-// The four move together when the output register is free (backpressure stalls them, as CalProb's).
+// multiplier) and the shift; o2: the products g_k q (with their register) and the selects; o3 and
+// o4: their shift (rtl/rnd_shift.v's two registers: the coarse step, the rounding); o5, the output
+// register: r_k = sat(rnd(g_k q, r_shift), BW_R).
+// The five move together when the output register is free (backpressure stalls them, as CalProb's).
 localparam BW_P = BW_G + 16;
 reg [K_MAX*BW_G-1:0] g_q1;
 reg [15:0] q_q1;
 reg [K_MAX*BW_P-1:0] prod_q2;
 reg [5:0] r_shift_q1, r_shift_q2;
-reg [IXW-1:0] ix_q1, ix_q2, ix_q3;
-reg zero_q1, zero_q2, zero_q3, live_q1, live_q2, live_q3, last_q1, last_q2, last_q3;
-reg valid_q1, valid_q2, valid_q3;
+reg [IXW-1:0] ix_q1, ix_q2, ix_q3, ix_q4;
+reg zero_q1, zero_q2, zero_q3, zero_q4, live_q1, live_q2, live_q3, live_q4;
+reg last_q1, last_q2, last_q3, last_q4;
+reg valid_q1, valid_q2, valid_q3, valid_q4;
 reg [K_MAX*BW_R-1:0] m_data_reg;
 reg m_valid_reg, m_last_reg, m_drop_reg;
 
@@ -274,12 +276,12 @@ generate
             .out(r_em)
         );
         // K-means, and a far point in EM: everything to the winner of the comparator tree
-        wire [BW_R-1:0] r_one_hot = ix_q3 == IXW'(k) ? R_ONE : {BW_R{1'b0}};
-        wire [BW_R-1:0] r_far = live_q3 ? r_one_hot : {BW_R{1'b0}};
+        wire [BW_R-1:0] r_one_hot = ix_q4 == IXW'(k) ? R_ONE : {BW_R{1'b0}};
+        wire [BW_R-1:0] r_far = live_q4 ? r_one_hot : {BW_R{1'b0}};
         always @(posedge clk) begin
             if (out_free) begin
                 prod_q2[k*BW_P +: BW_P] <= g_q1[k*BW_G +: BW_G] * q_q1;
-                m_data_reg[k*BW_R +: BW_R] <= alg ? r_one_hot : (zero_q3 ? r_far : r_em);
+                m_data_reg[k*BW_R +: BW_R] <= alg ? r_one_hot : (zero_q4 ? r_far : r_em);
             end
         end
     end
@@ -295,17 +297,20 @@ always @(posedge clk) begin
         {zero_q1, live_q1, ix_q1, last_q1} <= {rq_zero, rq_live, rq_ix, rq_last};
         {zero_q2, live_q2, ix_q2, last_q2} <= {zero_q1, live_q1, ix_q1, last_q1};
         {zero_q3, live_q3, ix_q3, last_q3} <= {zero_q2, live_q2, ix_q2, last_q2};
+        {zero_q4, live_q4, ix_q4, last_q4} <= {zero_q3, live_q3, ix_q3, last_q3};
         valid_q1 <= rq_valid;
         valid_q2 <= valid_q1;
         valid_q3 <= valid_q2;
-        m_valid_reg <= valid_q3;
-        m_last_reg <= last_q3;
-        m_drop_reg <= !alg && zero_q3;
+        valid_q4 <= valid_q3;
+        m_valid_reg <= valid_q4;
+        m_last_reg <= last_q4;
+        m_drop_reg <= !alg && zero_q4;
     end
     if (rst) begin
         valid_q1 <= 1'b0;
         valid_q2 <= 1'b0;
         valid_q3 <= 1'b0;
+        valid_q4 <= 1'b0;
         m_valid_reg <= 1'b0;
         m_last_reg <= 1'b0;
         m_drop_reg <= 1'b0;
@@ -315,9 +320,9 @@ end
 `ifdef FORMAL_ALLOCATE_RESP
 // ---------------------------------------------------------------- formal (formal/allocate_resp.sby)
 // the LATENCY stages as one chain: the input register and the tree levels (moved with the
-// reciprocal, by advance), the reciprocal's 18, the four output stages (moved by out_free);
+// reciprocal, by advance), the reciprocal's 18, the five output stages (moved by out_free);
 // tlast is the sideband carried unchanged (through the tree's side_reg and the reciprocal's tuser)
-localparam F_STAGES = 1 + LEVELS + F_RQ_STAGES + 4;  // = LATENCY
+localparam F_STAGES = 1 + LEVELS + F_RQ_STAGES + 5;  // = LATENCY
 localparam F_TAG_W = 1;
 localparam F_PAY_W = K_MAX * BW_R + 2;
 wire [F_STAGES-1:0] f_stage_valid;
@@ -337,9 +342,9 @@ generate
         assign f_stage_load[LEVELS+1+n] = advance;
     end
 endgenerate
-assign f_stage_valid[F_STAGES-1 -: 4] = {m_valid_reg, valid_q3, valid_q2, valid_q1};
-assign f_stage_tag[F_STAGES-1 -: 4] = {m_last_reg, last_q3, last_q2, last_q1};
-assign f_stage_load[F_STAGES-1 -: 4] = {4{out_free}};
+assign f_stage_valid[F_STAGES-1 -: 5] = {m_valid_reg, valid_q4, valid_q3, valid_q2, valid_q1};
+assign f_stage_tag[F_STAGES-1 -: 5] = {m_last_reg, last_q4, last_q3, last_q2, last_q1};
+assign f_stage_load[F_STAGES-1 -: 5] = {5{out_free}};
 `include "shift_pipe_props.vh"
 `endif
 

@@ -4,13 +4,13 @@
 
 /*
  * One processing element of CalProb (docs/numerics.md sections 3, 4 and 5): the
- * value of one component for one point per clock, in 17 pipeline stages.
+ * value of one component for one point per clock, in 18 pipeline stages.
  *
  * For the point z:
  *   d[j]  = z[j] - (mu[j] << SH_MU)
  *   EM:  u[j] = sat(rnd(|d[j]| * rstd[j], SH_U), 15 bits); i[j] = min(u[j] >> SH_LUT, 511)
  *        phi[j] = PHI[i[j]]; Phi = rnd(rnd(phi0 * phi1, 16) * phi2, 16)
- *        g = sat(rnd(A * Phi, g_shift), BW_G): rtl/rnd_shift.v (its register is stage 8)
+ *        g = sat(rnd(A * Phi, g_shift), BW_G): rtl/rnd_shift.v (its registers are stages 16 and 17)
  *        L = i0 + i1 + i2, or 2^BW_L - 1 if w = 0 (the far word: the L1 distance in sigma / 64;
  *        AllocateResp gives a point with every g = 0 to the component of least L)
  *   Km:  D = sum_j d[j]^2 << 2 km_shift[j] (exact: every axis in the finest axis' unit)
@@ -27,8 +27,8 @@
  * product's operands; 3 prod; 4 u, and the first two axes' d^2 scaled and summed beside the
  * third's scaled; 5 the ROM read, far and dist; 6 phi (the ROM's output register); 7 the phi operands;
  * 8 phi0 phi1; 9 phi01 rounded; 10 the operands phi01, phi2; 11 phi01 phi2; 12 Phi rounded;
- * 13 the operand Phi; 14 A Phi in two 16-bit halves; 15 their sum g_full; 16 g shifted
- * (rnd_inst); 17 out.
+ * 13 the operand Phi; 14 A Phi in two 16-bit halves; 15 their sum g_full; 16 g's coarse shift and
+ * 17 its rounding (rnd_inst's two registers); 18 out.
  * Every product reads its operands straight from registers that nothing but a register feeds
  * (a DSP's input registers: A/B of a DSP48E2, the input registers of an ECP5 MULT18X18D), has
  * a register after it (M), and its rounding a stage of its own, so no stage holds more than
@@ -94,7 +94,7 @@ module calprob_pe #
     output wire [3*PHI_AW-1:0]     phi_addr,
     input  wire [3*PHI_BW-1:0]     phi_data,
 
-    // stage 17: {L, g} or D
+    // stage 18: {L, g} or D
     output wire [BW_V-1:0]         out
 );
 
@@ -162,8 +162,8 @@ reg [BW_DIST-1:0] dsq01_q4, dsq2_q4;
 // far and dist wait beside the phi chain
 wire [PHI_BW-1:0] phi_q6 [0:2];
 reg [PHI_BW-1:0] phi_q7 [0:2];
-reg [BW_L-1:0] far_q [5:16];
-reg [BW_DIST-1:0] dist_q [5:16];
+reg [BW_L-1:0] far_q [5:17];
+reg [BW_DIST-1:0] dist_q [5:17];
 // stages 8-13: phi0 phi1 and phi2; phi01 rounded; the operands phi01, phi2; phi01 phi2;
 // Phi rounded; the operand Phi
 reg [2*PHI_BW-1:0] t_q8;
@@ -172,13 +172,13 @@ reg [PHI_BW-1:0] phi01_q9, phi01_q10;
 reg [2*PHI_BW-1:0] big_q11;
 reg [PHI_BW-1:0] big_phi_q12, big_phi_q13;
 // stage 14: A Phi as two partial products (A's low and high halves); stage 15: their sum;
-// stage 16: its shift (rnd_inst's register); stage 17: the output word
+// stages 16 and 17: its shift (rnd_inst's registers); stage 18: the output word
 localparam BW_AL = BW_A / 2;
 localparam BW_AH = BW_A - BW_AL;
 reg [BW_AL+PHI_BW-1:0] g_lo_q14;
 reg [BW_AH+PHI_BW-1:0] g_hi_q14;
 reg [BW_A+PHI_BW-1:0] g_full_q15;
-reg [BW_V-1:0] out_q17;
+reg [BW_V-1:0] out_q18;
 
 genvar j;
 generate
@@ -209,8 +209,8 @@ generate
     end
 endgenerate
 
-// g = sat(rnd(A Phi, g_shift), BW_G), its shift registered (stage 16)
-wire [BW_G-1:0] g_q17;
+// g = sat(rnd(A Phi, g_shift), BW_G), its shift registered twice (stages 16 and 17)
+wire [BW_G-1:0] g_q18;
 
 rnd_shift #(
     .IN_WIDTH(BW_A + PHI_BW),
@@ -222,7 +222,7 @@ rnd_inst (
     .en(advance),
     .x(g_full_q15),
     .shift(g_shift_reg),
-    .out(g_q17)
+    .out(g_q18)
 );
 
 localparam [2*PHI_BW-1:0] PHI_HALF = (2*PHI_BW)'(1) << (PHI_BW - 1);
@@ -242,10 +242,10 @@ always @(posedge clk) begin
         dsq2_q4 <= dsq2;
         dist_q[5] <= dsq01_q4 + dsq2_q4;
         far_q[5] <= live_reg ? idx_sum : L_DEAD;
-        for (st = 6; st <= 16; st = st + 1) begin
+        for (st = 6; st <= 17; st = st + 1) begin
             far_q[st] <= far_q[st-1];
         end
-        for (st = 6; st <= 16; st = st + 1) begin
+        for (st = 6; st <= 17; st = st + 1) begin
             dist_q[st] <= dist_q[st-1];
         end
         t_q8 <= phi_q7[0] * phi_q7[1];
@@ -260,11 +260,11 @@ always @(posedge clk) begin
         g_lo_q14 <= a_reg[BW_AL-1:0] * big_phi_q13;
         g_hi_q14 <= a_reg[BW_A-1:BW_AL] * big_phi_q13;
         g_full_q15 <= ((BW_A+PHI_BW)'(g_hi_q14) << BW_AL) + (BW_A+PHI_BW)'(g_lo_q14);
-        out_q17 <= alg ? BW_V'(dist_q[16]) : BW_V'({far_q[16], g_q17});
+        out_q18 <= alg ? BW_V'(dist_q[17]) : BW_V'({far_q[17], g_q18});
     end
 end
 
-assign out = out_q17;
+assign out = out_q18;
 
 endmodule
 

@@ -15,7 +15,7 @@
  * and the parameters must not change while a pass is in flight.
  * Throughput: one point per clock. A pass of N points with no stalls ends
  * (last statistics word taken) N - 1 + LATENCY + 7 + (k_active + 1) * 8 cycles
- * after its first point is accepted, LATENCY = 17 + clog2(K_MAX) + 23 (CalProb +
+ * after its first point is accepted, LATENCY = 18 + clog2(K_MAX) + 24 (CalProb +
  * AllocateResp), the 7 being CollectStat's accumulation drain and readout start.
  *
  * CalProb and AllocateResp run free: the core ties AllocateResp's m_axis_tready
@@ -93,7 +93,7 @@ module kmem_core #
 localparam KW = $clog2(K_MAX + 1);
 localparam KIW = K_MAX > 1 ? $clog2(K_MAX) : 1;
 localparam BW_V = BW_G + BW_L > BW_DIST ? BW_G + BW_L : BW_DIST;  // CalProb's word: {L, g} or D
-localparam LATENCY = 17 + $clog2(K_MAX) + 23;
+localparam LATENCY = 18 + $clog2(K_MAX) + 24;
 // the point FIFO covers the responsibility pipeline at full rate, with room to spare
 localparam FIFO_DEPTH = 1 << $clog2(LATENCY + 4);
 

@@ -82,9 +82,9 @@ MUTATIONS = [
     ("far word ignores w = 0", "rtl/calprob_pe.v",
      "far_q[5] <= live_reg ? idx_sum : L_DEAD;", "far_q[5] <= idx_sum;", icarus("tb/calprob")),
     ("far points dropped, not rescued", "rtl/allocate_resp.v",
-     "(zero_q3 ? r_far : r_em)", "(zero_q3 ? {BW_R{1'b0}} : r_em)", icarus("tb/allocate_resp")),
+     "(zero_q4 ? r_far : r_em)", "(zero_q4 ? {BW_R{1'b0}} : r_em)", icarus("tb/allocate_resp")),
     ("rescue into a dead component", "rtl/allocate_resp.v",
-     "wire [BW_R-1:0] r_far = live_q3 ? r_one_hot : {BW_R{1'b0}};", "wire [BW_R-1:0] r_far = r_one_hot;",
+     "wire [BW_R-1:0] r_far = live_q4 ? r_one_hot : {BW_R{1'b0}};", "wire [BW_R-1:0] r_far = r_one_hot;",
      icarus("tb/allocate_resp")),
     # the run-time pass settings of the numerics (A_SHIFT, KM_SHIFT)
     ("A shift not clamped to SH_A_MAX", "rtl/calprob.v",

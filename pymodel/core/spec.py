@@ -417,17 +417,17 @@ def rtl_parameters(module: str, preset_name: str, k_max: int) -> dict:
 
 
 # ------------------------------------------------------------------ RTL timing (rtl/kmem_core.v, docs/registers.md)
-CALPROB_LATENCY = 17  # rtl/calprob.v
+CALPROB_LATENCY = 18  # rtl/calprob.v
 RECIP_LATENCY = 18  # rtl/recip_unit.v: 2 normalisation stages + 16 division stages
 
 
 def allocate_resp_latency(k_max: int) -> int:
-    """rtl/allocate_resp.v: input register, clog2(K_MAX) tree levels, the reciprocal, 4 output stages."""
-    return 1 + (k_max - 1).bit_length() + RECIP_LATENCY + 4
+    """rtl/allocate_resp.v: input register, clog2(K_MAX) tree levels, the reciprocal, 5 output stages."""
+    return 1 + (k_max - 1).bit_length() + RECIP_LATENCY + 5
 
 
 def core_latency(k_max: int) -> int:
-    """kmem_core's pipeline latency: CalProb 17 + AllocateResp clog2(K_MAX) + 23."""
+    """kmem_core's pipeline latency: CalProb 18 + AllocateResp clog2(K_MAX) + 24."""
     return CALPROB_LATENCY + allocate_resp_latency(k_max)
 
 

@@ -109,7 +109,7 @@ MUTATIONS = [
     ("the coarse shift's high bits not saturating", "rnd_shift.sby", "rnd_shift.v",
      "wire sat = hi_reg || |v[TW-1:OUT_WIDTH];", "wire sat = |v[TW-1:OUT_WIDTH];", True),
     ("the rounding bit one place too high", "rnd_shift.sby", "rnd_shift.v",
-     "((TW+1)'(1) << f);", "((TW+1)'(2) << f);", False),
+     "((TW+1)'(1) << t_f_reg);", "((TW+1)'(2) << t_f_reg);", False),
     ("a write error response ignored", "stat_writer.sby", "stat_writer.v",
      "    if (m_axi_bvalid && m_axi_bresp[1]) begin\n        err_reg <= 1'b1;",
      "    if (m_axi_bvalid && m_axi_bresp[1]) begin\n        err_reg <= err_reg;", False),
