@@ -66,3 +66,23 @@ def test_resume_drops_rows_measured_on_other_sources(small_matrix, tmp_path, cap
     assert "not kept" in capsys.readouterr().out
     (again,) = [r for r in regression.load_rows(rows_file) if r["source_digest"] != "another-rtl"]
     assert again["name"] == "blobs-0"
+
+
+def test_the_split_keeps_builds_whole_and_balances_the_estimated_work():
+    """The full matrix's build groups over two workers: every case once, no build group on both (they
+    would share a build folder), and the heavier worker within 7/6 of the best split found by trying
+    every assignment of the groups (the bound of costliest-first greedy for two workers)."""
+    import itertools
+
+    todo = regression.cases()
+    parts = regression.split(todo)
+    assert sorted(c.name for p in parts for c in p) == sorted(c.name for c in todo)
+    groups = regression.build_groups(todo)
+    for g in groups:
+        assert sum(any(c in p for c in g) for p in parts) == 1
+    heavier = max(sum(regression.group_cost(g) for g in groups if g[0] in p) for p in parts)
+    best = min(max(sum(regression.group_cost(g) for g, side in zip(groups, sides) if side == s) for s in (0, 1))
+               for sides in itertools.product((0, 1), repeat=len(groups)))
+    assert heavier <= best * 7 / 6
+    # the RTL's groups are not all on one worker (the thirteenth round's run put them there)
+    assert all(any(c.sim != "model" for c in p) for p in parts)

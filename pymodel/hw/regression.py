@@ -225,6 +225,44 @@ def load_rows(rows_path: Path) -> list[dict]:
     return rows
 
 
+# Rough wall seconds of a case on these machines, only to balance the two workers: the bit-exact model
+# and the float reference dominate a Verilator case (per point and pass), an Icarus case is the
+# simulation itself, a model case has no RTL; a group pays its build once. Fitted by eye to the
+# thirteenth round's `make regression` rows (2 cores shared): 90K points at K = 32, Verilator,
+# ~400 s; 8K points on Icarus at K = 8, ~2,300 s; a model case of 30K points, ~220 s; the K_MAX = 128
+# Verilator build, several minutes loaded.
+COST_PER_POINT_PASS = {"verilator": 1.3e-4, "icarus": 8e-3, "model": 2e-4}
+COST_BUILD = {"verilator": 1500.0, "icarus": 60.0, "model": 0.0}
+
+
+def group_cost(group: list[Case]) -> float:
+    """Estimated seconds of a group of cases that share one build (see COST_PER_POINT_PASS)."""
+    if not group:
+        return 0.0
+    runs = sum(c.n * (c.km_iters + c.em_iters) * COST_PER_POINT_PASS[c.sim] for c in group)
+    return runs + sum(COST_BUILD[s] for s in {c.sim for c in group})
+
+
+def build_groups(todo: list[Case]) -> list[list[Case]]:
+    """The cases by build (simulator, and the preset on Verilator): a group shares one build folder."""
+    groups: dict[tuple, list[Case]] = {}
+    for c in todo:
+        groups.setdefault((c.sim, c.preset if c.sim == "verilator" else c.sim), []).append(c)
+    return list(groups.values())
+
+
+def split(todo: list[Case], workers: int = 2) -> list[list[Case]]:
+    """The work of each worker: whole build groups (no build folder used twice at once), each to the
+    worker with the least estimated work so far, the costliest group first."""
+    parts: list[list[Case]] = [[] for _ in range(workers)]
+    loads = [0.0] * workers
+    for g in sorted(build_groups(todo), key=group_cost, reverse=True):
+        i = loads.index(min(loads))
+        parts[i].extend(g)
+        loads[i] += group_cost(g)
+    return parts
+
+
 def run_group(group: list[Case], rows_path: Path | None = None) -> list[dict]:
     out = []
     for c in group:
@@ -314,15 +352,8 @@ def main(argv=None) -> int:
     todo = [c for c in wanted if c.name not in done]
     if kept:
         print(f"regression: {len(kept)} case(s) kept from {rows_path}: {', '.join(sorted(done))}", flush=True)
-    # two workers; each owns whole builds (simulator, preset), so no build folder is used twice at once
-    groups: dict[tuple, list[Case]] = {}
-    for c in todo:
-        groups.setdefault((c.sim, c.preset if c.sim == "verilator" else c.sim), []).append(c)
-    halves: list[list[Case]] = [[], []]
-    for g in sorted(groups.values(), key=len, reverse=True):
-        min(halves, key=len).extend(g)
     t0 = time.perf_counter()
-    parts = [h for h in halves if h]
+    parts = [h for h in split(todo) if h]
     with ProcessPoolExecutor(max_workers=2) as ex:
         rows = [r for part in ex.map(run_group, parts, [rows_path] * len(parts)) for r in part]
     rows = [score(r) for r in kept] + rows
