@@ -81,7 +81,8 @@ def test_the_split_keeps_builds_whole_and_balances_the_estimated_work():
     for g in groups:
         assert sum(any(c in p for c in g) for p in parts) == 1
     heavier = max(sum(regression.group_cost(g) for g in groups if g[0] in p) for p in parts)
-    best = min(max(sum(regression.group_cost(g) for g, side in zip(groups, sides) if side == s) for s in (0, 1))
+    costs = [regression.group_cost(g) for g in groups]
+    best = min(max(sum(c for c, side in zip(costs, sides, strict=True) if side == s) for s in (0, 1))
                for sides in itertools.product((0, 1), repeat=len(groups)))
     assert heavier <= best * 7 / 6
     # the RTL's groups are not all on one worker (the thirteenth round's run put them there)
