@@ -22,6 +22,7 @@
 //      transfer ends with every burst answered; an error response sets err, which stays set
 //      until the next start.
 // Covers: two bursts outstanding, a burst split at 4 KiB, a block ended with an error response,
+// the skid holding the first beat of the next burst, a tracked word waiting in the skid,
 // W ahead of AW.
 
 reg f_past_valid = 1'b0;
@@ -216,13 +217,22 @@ end
 // the engine's own state agrees with what the bus has seen (these close the induction)
 wire [LEN_WIDTH:0] f_aw_issued = f_aw_bursts + (LEN_WIDTH+1)'(m_axi_awvalid);
 wire f_w_started = m_axi_wvalid || f_w_in_burst != 0;
+// beats emitted and not yet on the bus: the output register's and the skid's (the skid holds one
+// only behind a stalled output beat)
+wire [LEN_WIDTH:0] f_w_held = (LEN_WIDTH+1)'(m_axi_wvalid) + (LEN_WIDTH+1)'(skid_valid_reg);
+// the skid's beat begins the burst after the output beat's (which ends its own), and the burst
+// the AW rule gives for it
+wire f_skid_next = skid_valid_reg && m_axi_wlast;
+wire [ADDR_WIDTH:0] f_nb_addr = f_w_burst_addr + ((ADDR_WIDTH+1)'(f_w_expect) << BSH);
+wire [LEN_WIDTH:0] f_nb_left = f_w_left_burst - (LEN_WIDTH+1)'(f_w_expect);
+wire [BLW-1:0] f_nb_expect = burst_len(f_nb_addr[11:BSH], LEN_WIDTH'(f_nb_left));
 always @(*) begin
     if (f_past_valid && !rst) begin
         assert(f_b_seen <= f_aw_bursts && f_b_seen <= f_w_bursts);
         assert(f_aw_bursts <= f_aw_sent && f_w_bursts <= f_w_sent);  // every burst has a beat
         assert((LEN_WIDTH+1)'(b_pending_reg) == f_aw_issued - f_b_seen);
         assert(err == f_err_seen);
-        assert(f_words == ((LEN_WIDTH+LW+1)'(f_w_sent + (LEN_WIDTH+1)'(m_axi_wvalid)) << (WPB > 1 ? LW : 0))
+        assert(f_words == ((LEN_WIDTH+LW+1)'(f_w_sent + f_w_held) << (WPB > 1 ? LW : 0))
                           + (LEN_WIDTH+LW+1)'(WPB > 1 ? lane_reg : 1'b0));
         assert(f_w_next == f_w_burst_addr + ((ADDR_WIDTH+1)'(f_w_in_burst) << BSH));
         assert(f_end == f_base + ((ADDR_WIDTH+1)'(f_beats) << BSH) && f_end <= (ADDR_WIDTH+1)'(1) << ADDR_WIDTH);
@@ -235,10 +245,16 @@ always @(*) begin
             assert((LEN_WIDTH+1)'(aw_left_reg) + f_aw_sent
                    + (m_axi_awvalid ? (LEN_WIDTH+1)'(m_axi_awlen) + 1'b1 : 0) == (LEN_WIDTH+1)'(f_beats));
             assert(aw_addr_reg == ADDR_WIDTH'(f_aw_next + (m_axi_awvalid ? f_aw_bytes : 0)));  // modulo: a block may end at the top
-            assert(f_w_sent + (LEN_WIDTH+1)'(m_axi_wvalid) + (LEN_WIDTH+1)'(w_burst_reg) + (LEN_WIDTH+1)'(w_left_reg)
+            assert(f_w_sent + f_w_held + (LEN_WIDTH+1)'(w_burst_reg) + (LEN_WIDTH+1)'(w_left_reg)
                    == (LEN_WIDTH+1)'(f_beats));
-            if (f_w_started) begin
-                assert(9'(f_w_in_burst) + 9'(m_axi_wvalid) + 9'(w_burst_reg) == 9'(f_w_expect));
+            if (f_skid_next) begin
+                // the writer's counts are the next burst's, whose first beat the skid holds
+                assert(9'(1) + 9'(w_burst_reg) == 9'(f_nb_expect));
+                assert(w_addr_reg == ADDR_WIDTH'(f_nb_addr + ((ADDR_WIDTH+1)'(f_nb_expect) << BSH)));
+                assert((LEN_WIDTH+1)'(w_left_reg) == f_nb_left - (LEN_WIDTH+1)'(f_nb_expect));
+                assert(f_nb_left != 0);
+            end else if (f_w_started) begin
+                assert(9'(f_w_in_burst) + 9'(f_w_held) + 9'(w_burst_reg) == 9'(f_w_expect));
                 assert(f_w_in_burst < 9'(f_w_expect));  // a burst begun has a beat to go
                 assert(w_addr_reg == ADDR_WIDTH'(f_w_burst_addr + ((ADDR_WIDTH+1)'(f_w_expect) << BSH)));
                 assert((LEN_WIDTH+1)'(w_left_reg) == f_w_left_burst - (LEN_WIDTH+1)'(f_w_expect));
@@ -247,7 +263,10 @@ always @(*) begin
                 assert(w_addr_reg == ADDR_WIDTH'(f_w_burst_addr));
                 assert((LEN_WIDTH+1)'(w_left_reg) == f_w_left_burst);
             end
-            if (m_axi_wvalid) begin
+            // the beat emitted last is the last of its burst exactly when the burst has no beat to go
+            if (skid_valid_reg) begin
+                assert(skid_last_reg == (w_burst_reg == 0));
+            end else if (m_axi_wvalid) begin
                 assert(m_axi_wlast == (w_burst_reg == 0));
             end
         end else begin
@@ -257,9 +276,15 @@ always @(*) begin
         // the registered flags are what they stand for; busy (a register) covers busy_now
         assert(w_left_nz_reg == (w_left_reg != 0) && w_burst_nz_reg == (w_burst_reg != 0));
         assert(busy_reg || !busy_now);
+        assert(m_axi_wvalid || !skid_valid_reg);  // the skid fills only behind a stalled beat
         assert(f_word_in == (f_words > (LEN_WIDTH+LW+1)'(f_idx)));
         if (!f_word_in) begin
-            assert(f_beat_of_idx >= (LEN_WIDTH+LW+1)'(f_w_sent + (LEN_WIDTH+1)'(m_axi_wvalid)));
+            assert(f_beat_of_idx >= (LEN_WIDTH+LW+1)'(f_w_sent + f_w_held));
+        end
+        // ... and waits in the skid unchanged
+        if (skid_valid_reg && (LEN_WIDTH+LW+1)'(f_w_sent) + 1'b1 == f_beat_of_idx) begin
+            assert(f_word_in);
+            assert(skid_data_reg[64 * f_lane_of_idx +: 64] == f_word);
         end
     end
 end
@@ -269,7 +294,7 @@ generate
         // a word of the beat being assembled waits in the low lane (beat_data[63:0] is the register)
         always @(*) begin
             if (f_past_valid && !rst && f_word_in
-                && f_beat_of_idx == (LEN_WIDTH+LW+1)'(f_w_sent + (LEN_WIDTH+1)'(m_axi_wvalid))) begin
+                && f_beat_of_idx == (LEN_WIDTH+LW+1)'(f_w_sent + f_w_held)) begin
                 assert(f_lane_of_idx == 0 && lane_reg == 1'b1 && beat_data[63:0] == f_word);
             end
         end
@@ -283,5 +308,7 @@ always @(posedge clk) begin
         cover($past(f_active && busy) && !busy && f_err_seen);
         cover(f_w_bursts > f_aw_bursts && f_active);
         cover(f_word_out && f_lane_of_idx != 0);
+        cover(f_skid_next && f_active);
+        cover(skid_valid_reg && !m_axi_wlast && f_word_in && (LEN_WIDTH+LW+1)'(f_w_sent) + 1'b1 == f_beat_of_idx);
     end
 end

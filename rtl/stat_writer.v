@@ -15,7 +15,9 @@
  * `err` (sticky, cleared by start) is set by a SLVERR/DECERR write response;
  * the rest of the block is still written, so the pass ends normally and no write
  * leaves the block. busy is high from start until the cycle after the last
- * response.
+ * response. W leaves through a two-entry skid buffer (its output register and one spare, as
+ * verilog-axis' axis_register with REG_TYPE 2): WREADY enables the output register and sets the
+ * spare's flag, and no count of the writer waits for it.
  * start is honoured only while !busy. Input tlast is not needed (the count is).
  */
 module stat_writer #
@@ -120,8 +122,8 @@ reg [ADDR_WIDTH-1:0] w_addr_reg;
 reg [LEN_WIDTH-1:0] w_left_reg;     // beats not yet started in a burst
 reg [BLW-1:0] w_burst_reg;          // beats left in the current burst
 reg [LW-1:0] lane_reg;
-reg [DATA_WIDTH-1:0] wdata_reg;
-reg wlast_reg, wvalid_reg;
+reg [DATA_WIDTH-1:0] wdata_reg, skid_data_reg;
+reg wlast_reg, wvalid_reg, skid_last_reg, skid_valid_reg;
 reg [BLW-1:0] w_lim_reg, w_len_reg;
 reg w_lim_fresh_reg, w_len_fresh_reg;
 wire [BLW-1:0] w_len = w_len_reg;
@@ -131,17 +133,25 @@ wire [BLW-1:0] w_len = w_len_reg;
 reg w_left_nz_reg, w_burst_nz_reg;
 
 wire beat_done = WPB == 1 || lane_reg == LW'(WPB - 1);
-// The W register takes a beat while it is empty or being taken. Its data register is loaded in
-// every cycle it is free, so that enable is not the take. (Leaving WREADY out of w_free, tried in
-// issue 12's ninth round, cost a cycle at every WREADY gap: one per burst with a slave that takes
-// one burst at a time, 9 a pass at K = 128 in make regression; a skid buffer on W is the fix that
-// would keep both.)
-wire w_free = !wvalid_reg || m_axi_wready;
+// W is a skid buffer: the output register (wvalid_reg, wdata_reg, wlast_reg) and a spare
+// (skid_*). A beat is taken while the spare is empty (w_free, a register: WREADY is not in the
+// take, so not in front of any count), into the output register when it is empty or being
+// taken (w_out_free), else into the spare; the spare moves to the output register at the next
+// WREADY, in a cycle that takes nothing. WREADY enables the output register alone, as it did the
+// single W register before; the spare's data loads in every cycle it is empty, so neither enable
+// is the take. No beat reaches W later than with that single register, whose take waited for
+// WREADY (w_free = !wvalid_reg || m_axi_wready, issue 12's ninth to thirteenth rounds); a beat
+// completed while the one ahead of it waits can be sooner (with two words a beat, the second
+// word is taken in the stall cycle instead of after it).
+wire w_free = !skid_valid_reg;
+wire w_out_free = !wvalid_reg || m_axi_wready;
 wire active = w_left_nz_reg || w_burst_nz_reg;
 // a beat that starts a burst needs its length
 assign s_axis_tready = active && (!beat_done || (w_free && (w_burst_nz_reg || w_len_fresh_reg)));
 wire take = s_axis_tvalid && s_axis_tready;
 wire emit = take && beat_done;
+// WLAST of the beat being emitted: the last of a new burst of one, or of the burst under way
+wire beat_last = w_burst_reg == 0 ? w_len == 1 : w_burst_reg == 1;
 
 assign m_axi_wdata = wdata_reg;
 assign m_axi_wstrb = {BYTES{1'b1}};
@@ -156,7 +166,8 @@ assign err = err_reg;
 // busy comes from a register, set by the start and cleared the cycle after the transfer's last
 // response (busy_now, the condition itself, is one cycle ahead of it and never high without it):
 // the start's acceptance, which every count's load depends on, is then one gate from registers
-wire busy_now = aw_left_reg != 0 || awvalid_reg || active || wvalid_reg || b_pending_reg != 0;
+wire busy_now = aw_left_reg != 0 || awvalid_reg || active || wvalid_reg || skid_valid_reg
+                || b_pending_reg != 0;
 reg busy_reg;
 assign busy = busy_reg;
 
@@ -223,25 +234,29 @@ always @(posedge clk) begin
         lane_reg <= lane_reg + 1'b1;
     end
 
-    if (w_free) begin
-        wdata_reg <= beat_data;
+    if (w_out_free) begin
+        wdata_reg <= skid_valid_reg ? skid_data_reg : beat_data;
+        wlast_reg <= skid_valid_reg ? skid_last_reg : beat_last;
+        wvalid_reg <= skid_valid_reg || emit;
     end
+    // the spare loads in every cycle it is empty (its enable a register, not WREADY) and keeps the
+    // beat emitted while the output register waits
+    if (!skid_valid_reg) begin
+        skid_data_reg <= beat_data;
+        skid_last_reg <= beat_last;
+    end
+    skid_valid_reg <= !w_out_free && (skid_valid_reg || emit);
     if (emit) begin
-        wvalid_reg <= 1'b1;
         if (w_burst_reg == 0) begin
-            wlast_reg <= w_len == 1;
             w_burst_reg <= w_len - 1'b1;
             w_burst_nz_reg <= w_len != 1;
             w_addr_reg <= w_addr_reg + (ADDR_WIDTH'(w_len) << BSH);
             w_left_reg <= w_left_reg - LEN_WIDTH'(w_len);
             w_left_nz_reg <= w_left_reg != LEN_WIDTH'(w_len);
         end else begin
-            wlast_reg <= w_burst_reg == 1;
             w_burst_reg <= w_burst_reg - 1'b1;
             w_burst_nz_reg <= w_burst_reg != 1;
         end
-    end else if (m_axi_wready) begin
-        wvalid_reg <= 1'b0;
     end
 
     if (accept_start) begin
@@ -265,6 +280,7 @@ always @(posedge clk) begin
         w_burst_nz_reg <= 1'b0;
         lane_reg <= {LW{1'b0}};
         wvalid_reg <= 1'b0;
+        skid_valid_reg <= 1'b0;
         busy_reg <= 1'b0;
         wlast_reg <= 1'b0;
         b_pending_reg <= {LEN_WIDTH{1'b0}};
