@@ -227,18 +227,16 @@ def load_rows(rows_path: Path) -> list[dict]:
 
 # Rough wall seconds of a case on these machines, only to balance the two workers: the bit-exact model
 # and the float reference dominate a Verilator case (per point and pass), an Icarus case is the
-# simulation itself, a model case has no RTL; a group pays its build once. Fitted by eye to the
-# thirteenth round's `make regression` rows (2 cores shared): 90K points at K = 32, Verilator,
-# ~400 s; 8K points on Icarus at K = 8, ~2,300 s; a model case of 30K points, ~220 s; the K_MAX = 128
-# Verilator build, several minutes loaded.
-COST_PER_POINT_PASS = {"verilator": 1.3e-4, "icarus": 8e-3, "model": 2e-4}
+# simulation itself, a model case has no RTL; a group pays its build once. From `make regression`
+# rows with the 2 cores shared: 90K points at K = 32, Verilator, ~400 s; the Icarus cases of issue
+# 12's fourteenth round, 8K points at K = 8 in 320 s and 3K in 173-213 s; a model case of 30K
+# points, ~220 s; the K_MAX = 128 Verilator build, 15-25 minutes loaded.
+COST_PER_POINT_PASS = {"verilator": 1.3e-4, "icarus": 1.2e-3, "model": 2e-4}
 COST_BUILD = {"verilator": 1500.0, "icarus": 60.0, "model": 0.0}
 
 
 def group_cost(group: list[Case]) -> float:
     """Estimated seconds of a group of cases that share one build (see COST_PER_POINT_PASS)."""
-    if not group:
-        return 0.0
     runs = sum(c.n * (c.km_iters + c.em_iters) * COST_PER_POINT_PASS[c.sim] for c in group)
     return runs + sum(COST_BUILD[s] for s in {c.sim for c in group})
 
@@ -256,10 +254,10 @@ def split(todo: list[Case], workers: int = 2) -> list[list[Case]]:
     worker with the least estimated work so far, the costliest group first."""
     parts: list[list[Case]] = [[] for _ in range(workers)]
     loads = [0.0] * workers
-    for g in sorted(build_groups(todo), key=group_cost, reverse=True):
+    for cost, g in sorted(((group_cost(g), g) for g in build_groups(todo)), key=lambda t: t[0], reverse=True):
         i = loads.index(min(loads))
         parts[i].extend(g)
-        loads[i] += group_cost(g)
+        loads[i] += cost
     return parts
 
 
