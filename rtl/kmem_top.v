@@ -188,16 +188,18 @@ kmem_regs #(
 assign irq = reg_irq;
 
 // ---------------------------------------------------------------- configuration check
-// In three register steps, so that no path is longer than one adder or one compare: every cycle,
+// In three register steps, so that no path is longer than one adder or one zero test: every cycle,
 // the first registers take each buffer's size in bytes and the simple tests, the next each
-// buffer's end address (its base's low ADDR_WIDTH bits plus its size), the last (cfg_ok_reg) the
-// ends compared with 2^ADDR_WIDTH and all the tests together; S_CHECK, the second cycle after the
-// START pulse, reads it. The configuration registers cannot change from the START write on
-// (kmem_regs refuses writes while busy, and `start` comes a cycle after the write), and the write
-// before START was applied at least three cycles before it (one write at a time, each answered
-// before the next is taken: contract L7 of formal/kmem_regs_props.vh). With `start` in cycle
-// t + 1, the configuration is final from cycle t - 1 on, the first registers from t, the ends
-// from t + 1 and cfg_ok_reg in t + 2, the cycle of S_CHECK (the state moves at the end of t + 1).
+// buffer's flags, the top two bits of its end address (its base's low ADDR_WIDTH bits plus its
+// size) and whether the end's low ADDR_WIDTH bits are zero, the last (cfg_ok_reg) each end
+// compared with 2^ADDR_WIDTH from those few bits and all the tests together; S_CHECK, the second
+// cycle after the START pulse, reads it. The configuration registers cannot change from the START
+// write on (kmem_regs refuses writes while busy, and `start` comes a cycle after the write), and
+// the write before START was applied at least three cycles before it (one write at a time, each
+// answered before the next is taken: contract L7 of formal/kmem_regs_props.vh). With `start` in
+// cycle t + 1, the configuration is final from cycle t - 1 on, the first registers from t, the
+// second from t + 1 and cfg_ok_reg in t + 2, the cycle of S_CHECK (the state moves at the end of
+// t + 1).
 localparam AW1 = ADDR_WIDTH + 1;
 
 wire [63:0] pts_bytes = 64'(n_cfg) * PB;
@@ -214,29 +216,35 @@ function [AW1+1:0] buf_step1;
     end
 endfunction
 
-// step 2: {the two flags, end = a + size (ADDR_WIDTH + 2 bits)}
-function [AW1+2:0] buf_step2;
+// Step 2: {both flags, end[ADDR_WIDTH+1:ADDR_WIDTH], end[ADDR_WIDTH-1:0] == 0} of end = a + size.
+// The zero test does not wait for the adder's carries: the low W bits of x + y are zero iff at
+// every bit i the sum bit x_i ^ y_i equals the carry into it, and for a zero sum that carry is
+// x_(i-1) | y_(i-1) (0 into bit 0), so iff (x ^ y) == (x | y) << 1 on those W bits: one gate a bit
+// and a wide NOR, beside the adder instead of behind it.
+function [3:0] buf_step2;
     input [ADDR_WIDTH-1:0] a;
     input [AW1+1:0] st;
+    reg [ADDR_WIDTH-1:0] y, t;
+    reg [1:0] e_hi;
     begin
-        buf_step2 = {st[AW1+1:AW1], {1'b0, 1'b0, a} + {1'b0, st[AW1-1:0]}};
+        y = st[ADDR_WIDTH-1:0];
+        t = (a ^ y) ^ ((a | y) << 1);  // ADDR_WIDTH bits: the carry out of the top bit is dropped
+        e_hi = 2'(({2'b00, a} + {1'b0, st[AW1-1:0]}) >> ADDR_WIDTH);
+        buf_step2 = {st[AW1+1] && st[AW1], e_hi, t == {ADDR_WIDTH{1'b0}}};
     end
 endfunction
 
-// step 3: the flags and end <= 2^ADDR_WIDTH
+// Step 3: the flags and end <= 2^ADDR_WIDTH (below it, or exactly it: its low bits zero)
 function buf_step3;
-    input [AW1+2:0] st;
-    reg [AW1:0] e;
+    input [3:0] st;
     begin
-        e = st[AW1:0];
-        buf_step3 = st[AW1+2] && st[AW1+1]
-                    && (e[AW1:ADDR_WIDTH] == 2'b00 || (e[AW1:ADDR_WIDTH] == 2'b01 && e[ADDR_WIDTH-1:0] == 0));
+        buf_step3 = st[3] && (st[2:1] == 2'b00 || (st[2:1] == 2'b01 && st[0]));
     end
 endfunction
 
 reg k_ok_reg, n_ok_reg, kn_ok_reg;
 reg [AW1+1:0] pts_size_reg, par_size_reg, stat_size_reg;
-reg [AW1+2:0] pts_end_reg, par_end_reg, stat_end_reg;
+reg [3:0] pts_end_reg, par_end_reg, stat_end_reg;
 reg [LEN_WIDTH-1:0] par_beats_reg, pts_beats_reg;
 reg [SLW-1:0] stat_beats_reg;
 reg cfg_ok_reg;
@@ -541,12 +549,19 @@ assign m_axi_awprot = 3'b000;
 `ifndef SYNTHESIS
 // The check's timing argument, checked in simulation and in the sequencer's proof (S8 of
 // formal/kmem_top_props.vh; docs/verification.md): in S_CHECK the registered result equals the
-// check of the configuration as it is now.
+// check of the configuration as it is now, written directly from its definition (the register
+// steps above share none of it).
+function buf_fits;  // a 64-byte aligned buffer at a of size bytes, wholly below 2^ADDR_WIDTH
+    input [63:0] a, size;
+    begin
+        buf_fits = a[5:0] == 6'd0 && {1'b0, a} + {1'b0, size} <= (65'd1 << ADDR_WIDTH);
+    end
+endfunction
+
 wire cfg_check_stale = cfg_ok_reg != (k_cfg != 16'd0 && k_cfg <= 16'(K_MAX) && n_cfg != 32'd0
                                       && n_cfg <= (32'd1 << LOG2_N_MAX)
-                                      && buf_step3(buf_step2(pts_addr[ADDR_WIDTH-1:0], buf_step1(pts_addr, pts_bytes)))
-                                      && buf_step3(buf_step2(par_addr[ADDR_WIDTH-1:0], buf_step1(par_addr, par_bytes)))
-                                      && buf_step3(buf_step2(stat_addr[ADDR_WIDTH-1:0], buf_step1(stat_addr, stat_bytes))));
+                                      && buf_fits(pts_addr, pts_bytes) && buf_fits(par_addr, par_bytes)
+                                      && buf_fits(stat_addr, stat_bytes));
 `ifdef FORMAL_KMEM_TOP
 `include "kmem_top_props.vh"
 `else

@@ -165,6 +165,11 @@ MUTATIONS = [
      "state_reg <= cfg_ok ? S_PARAM : S_END;", "state_reg <= S_PARAM;", False),
     ("K = 0 passes the configuration check", "kmem_top.sby:bmc", "kmem_top.v",
      "k_ok_reg <= k_cfg != 16'd0 && k_cfg <= 16'(K_MAX);", "k_ok_reg <= k_cfg <= 16'(K_MAX);", False),
+    # the end's zero test formed beside the adder (fifteenth round): without it, an end with carry
+    # bit ADDR_WIDTH set passes whatever its low bits
+    ("a buffer ending past the top passes the configuration check", "kmem_top.sby:bmc", "kmem_top.v",
+     "buf_step2 = {st[AW1+1] && st[AW1], e_hi, t == {ADDR_WIDTH{1'b0}}};",
+     "buf_step2 = {st[AW1+1] && st[AW1], e_hi, 1'b1};", False),
     ("the statistics block one record short", "kmem_top.sby:bmc", "kmem_top.v",
      "stat_beats_reg <= SLW'(((32'(k_cfg) + 1) * 64) >> BSH);", "stat_beats_reg <= SLW'((32'(k_cfg) * 64) >> BSH);",
      False),
