@@ -41,6 +41,25 @@ def test_a_corrupted_pass_is_reported(room_small):
         cosim.fit(room_small, 4, "exp5", 2, 1, sim="icarus", k_max=4, corrupt_pass=1)
 
 
+def test_icarus_at_a_large_k_max_warns_before_it_runs(monkeypatch):
+    """A K_MAX = 128 build on Icarus would run for hours: the user is told before the build starts
+    (and not for Verilator, nor for the Icarus default, the next power of two above K)."""
+    assert cosim.slow_sim_warning("verilator", 128) is None
+    assert cosim.slow_sim_warning("icarus", cosim.default_k_max(8, "icarus")) is None
+    assert "--sim verilator" in cosim.slow_sim_warning("icarus", 128)
+
+    class Stop(Exception):
+        pass
+
+    def stop(*_a, **_k):
+        raise Stop
+
+    monkeypatch.setattr(cosim, "JobDir", stop)
+    pts = np.zeros((10, 3))
+    with pytest.warns(RuntimeWarning, match="K_MAX = 128 is impractically slow"), pytest.raises(Stop):
+        cosim.fit(pts, 4, "exp5", 1, 1, sim="icarus", k_max=128)
+
+
 def test_frame_time_model():
     f = cosim.frame_time([100_000] * 35, 90_000, clock_mhz=250.0, ps_us_per_pass=25.0, ps_ns_per_point=10.0)
     assert f["ip_ms"] == pytest.approx(14.0)

@@ -13,6 +13,7 @@ import os
 import tempfile
 import threading
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -57,6 +58,22 @@ def default_k_max(k: int, sim: str) -> int:
     if sim == "verilator":
         return spec.k_max()
     return max(4, 1 << (k - 1).bit_length())
+
+
+# From this K_MAX up, a frame on Icarus is impractical. Measured: at 128, `game fps --sim icarus --k-max
+# 128 --n 2000` had not finished its first pass after 40 minutes (docs/cosim.md, "Use Verilator at
+# K_MAX = 128"); the regression's Icarus builds (K_MAX = 8) take 3-6 minutes a frame and a K_MAX = 32
+# `game fps` run finished in the same session. 64 was not measured: a judgment between the two.
+ICARUS_SLOW_K_MAX = 64
+
+
+def slow_sim_warning(sim: str, k_max: int) -> str | None:
+    """What to tell a user whose build will be impractically slow, or None."""
+    if sim == "icarus" and k_max >= ICARUS_SLOW_K_MAX:
+        return (f"Icarus at K_MAX = {k_max} is impractically slow for a frame (at K_MAX = 128 one pass of "
+                f"2,000 points had not finished after 40 minutes here: docs/cosim.md); use --sim verilator, "
+                f"or a K_MAX just above K (the Icarus default)")
+    return None
 
 
 def ddr_words(n_max: int, k_max: int, preset: str, data_width: int) -> int:
@@ -203,6 +220,8 @@ def fit(points_m: np.ndarray, k: int, preset_name: str | None = None, km_iters: 
     k_max = k_max or default_k_max(k, sim)
     if not 1 <= k <= k_max:
         raise ValueError(f"K = {k} does not fit a K_MAX = {k_max} build")
+    if (slow := slow_sim_warning(sim, k_max)) is not None:
+        warnings.warn(slow, RuntimeWarning, stacklevel=2)
     x = np.asarray(points_m, np.float64)
     with tempfile.TemporaryDirectory(prefix="game-cosim-", dir=work_dir) as tmp:
         job = JobDir(tmp)
