@@ -45,7 +45,7 @@ def test_icarus_at_a_large_k_max_warns_before_it_runs(monkeypatch):
     """A K_MAX = 128 build on Icarus would run for hours: the user is told before the build starts
     (and not for Verilator, nor for the Icarus default, the next power of two above K)."""
     assert cosim.slow_sim_warning("verilator", 128) is None
-    assert cosim.slow_sim_warning("icarus", cosim.default_k_max(8, "icarus")) is None
+    assert cosim.slow_sim_warning("icarus", cosim.default_k_max(32, "icarus")) is None
     assert "--sim verilator" in cosim.slow_sim_warning("icarus", 128)
 
     class Stop(Exception):

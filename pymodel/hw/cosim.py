@@ -63,7 +63,7 @@ def default_k_max(k: int, sim: str) -> int:
 # From this K_MAX up, a frame on Icarus is impractical. Measured: at 128, `game fps --sim icarus --k-max
 # 128 --n 2000` had not finished its first pass after 40 minutes (docs/cosim.md, "Use Verilator at
 # K_MAX = 128"); the regression's Icarus builds (K_MAX = 8) take 3-6 minutes a frame and a K_MAX = 32
-# `game fps` run finished in the same session. 64 was not measured: a judgment between the two.
+# `game fps` run finished (both in issue 12's fourteenth round). 64 was not measured: a judgment.
 ICARUS_SLOW_K_MAX = 64
 
 
@@ -71,8 +71,9 @@ def slow_sim_warning(sim: str, k_max: int) -> str | None:
     """What to tell a user whose build will be impractically slow, or None."""
     if sim == "icarus" and k_max >= ICARUS_SLOW_K_MAX:
         return (f"Icarus at K_MAX = {k_max} is impractically slow for a frame (at K_MAX = 128 one pass of "
-                f"2,000 points had not finished after 40 minutes here: docs/cosim.md); use --sim verilator, "
-                f"or a K_MAX just above K (the Icarus default)")
+                f"2,000 points had not finished after 40 minutes here: docs/cosim.md); use --sim verilator "
+                f"(for K <= {ICARUS_SLOW_K_MAX // 2}, the Icarus default K_MAX, the next power of two at or above K, "
+                f"works too)")
     return None
 
 
