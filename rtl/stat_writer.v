@@ -138,8 +138,8 @@ wire beat_done = WPB == 1 || lane_reg == LW'(WPB - 1);
 // take, so not in front of any count), into the output register when it is empty or being
 // taken (w_out_free), else into the spare; the spare moves to the output register at the next
 // WREADY, in a cycle that takes nothing. WREADY enables the output register alone, as it did the
-// single W register before; the spare's data loads in every cycle it is empty, so neither enable
-// is the take. No beat reaches W later than with that single register, whose take waited for
+// single W register before, and neither data register's enable is the take (the spare's: below).
+// No beat reaches W later than with that single register, whose take waited for
 // WREADY (w_free = !wvalid_reg || m_axi_wready, issue 12's ninth to thirteenth rounds); a beat
 // completed while the one ahead of it waits can be sooner (with two words a beat, the second
 // word is taken in the stall cycle instead of after it).
