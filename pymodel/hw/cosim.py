@@ -70,9 +70,11 @@ ICARUS_SLOW_K_MAX = 64
 def slow_sim_warning(sim: str, k_max: int) -> str | None:
     """What to tell a user whose build will be impractically slow, or None."""
     if sim == "icarus" and k_max >= ICARUS_SLOW_K_MAX:
+        # the largest K whose Icarus default build (default_k_max: a power of two) is below the threshold
+        k_ok = 1 << ((ICARUS_SLOW_K_MAX - 1).bit_length() - 1)
         return (f"Icarus at K_MAX = {k_max} is impractically slow for a frame (at K_MAX = 128 one pass of "
                 f"2,000 points had not finished after 40 minutes here: docs/cosim.md); use --sim verilator "
-                f"(for K <= {ICARUS_SLOW_K_MAX // 2}, the Icarus default K_MAX, the next power of two at or above K, "
+                f"(for K <= {k_ok}, the Icarus default K_MAX, the next power of two at or above K, "
                 f"works too)")
     return None
 
