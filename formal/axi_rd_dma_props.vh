@@ -198,20 +198,16 @@ always @(*) begin
         assert(f_next + f_ar_bytes == f_base + ((ADDR_WIDTH+1)'(f_requested) << BSH));
         // busy (a register) covers the condition it stands for
         assert(busy_reg || !busy_now);
-        // the request's flag, a cycle old, is what it stands for whenever a request may go: the
-        // length current (addr_reg and req_left_reg unchanged since lim_reg and len_reg took
-        // them), beats left, credit for the longest burst
-        if (go_reg) begin
-            assert(req_left_reg != 0 && credit_reg >= CW'(MAX_BURST_LEN));
-            assert(lim_reg == burst_lim(addr_reg[11:BSH]) && len_reg == burst_min(lim_reg, req_left_reg));
+        // the request's flags, a cycle old, are what they stand for whenever a request may go
+        if (len_fresh_reg) begin
+            assert(req_left_nz_reg == (req_left_reg != 0));
+            assert(!credit_ok_reg || credit_reg >= CW'(MAX_BURST_LEN));
         end
         // the credit: FIFO slots neither filled nor reserved, so reserved + filled + free = depth
         // (a slot popped returns to the credit a cycle later: pop_d_reg)
         assert(32'(credit_reg) + 32'(pending_reg) + 32'(f_fifo_words) + 32'(pop_d_reg) == FIFO_DEPTH);
         // a flush runs with no beat left to request (its end then ignores req_left_reg)
         assert(!flush_reg || req_left_reg == 0);
-        // and so no request while it runs (the request has no flush term)
-        assert(!flush_reg || !go_reg);
     end
 end
 

@@ -4,16 +4,12 @@
 //
 // Nothing is assumed: x, shift and en are free in every cycle.
 // Asserted:
-//   R1 once two edges with en high have been seen, stage 2's result (the select
-//      of the fine step and the saturation flag, which is out when OUT_REG = 0)
-//      equals the specification of docs/numerics.md section 3 for the x and shift
-//      of the last but one such edge, computed here in the direct way, with a
-//      rounding adder in front of a shift in IN_WIDTH + 2 bits:
-//      sat(floor((x + 2^(shift-1)) / 2^shift), OUT_WIDTH), rnd(x, 0) = x. (The
-//      module has no adder in front of its shifter and splits the shift over its
-//      registers: this is the check that they are exact.)
-//   R2 (OUT_REG = 1) once three such edges have been seen, out equals the
-//      specification for the x and shift of the last but two.
+//   R1 once two edges with en high have been seen, out equals the specification of
+//      docs/numerics.md section 3 for the x and shift of the last but one such edge,
+//      computed here in the direct way, with a rounding adder in front of a
+//      shift in IN_WIDTH + 2 bits: sat(floor((x + 2^(shift-1)) / 2^shift), OUT_WIDTH),
+//      rnd(x, 0) = x. (The module has no adder in front of its shifter and splits
+//      the shift over its two registers: this is the check that both are exact.)
 //   R0 once an edge with en high has been seen, stage 1 holds the coarse step of the
 //      x and shift of the last such edge (the invariant that lets induction reach a
 //      stage 1 that en has held for any number of cycles).
@@ -24,25 +20,21 @@
 
 localparam F_W = IN_WIDTH + 2;
 
-reg [2:0] f_loaded = 3'b000;
+reg [1:0] f_loaded = 2'b00;
 reg [IN_WIDTH-1:0] f_x1_reg;
 reg [SHIFT_WIDTH-1:0] f_shift1_reg;
-reg [OUT_WIDTH-1:0] f_spec_reg, f_spec3_reg;
+reg [OUT_WIDTH-1:0] f_spec_reg;
 reg [SHIFT_WIDTH-1:0] f_shift_reg;
 
 always @(posedge clk) begin
     if (en) begin
-        f_loaded <= {f_loaded[1:0], 1'b1};
+        f_loaded <= {f_loaded[0], 1'b1};
         f_x1_reg <= x;
         f_shift1_reg <= shift;
         f_spec_reg <= f_spec1;
-        f_spec3_reg <= f_spec_reg;
         f_shift_reg <= f_shift1_reg;
     end
 end
-
-// stage 2's result: out itself when OUT_REG = 0
-wire [OUT_WIDTH-1:0] f_out2 = sat ? {OUT_WIDTH{1'b1}} : v[OUT_WIDTH-1:0];
 
 wire [SHIFT_WIDTH-1:0] f_shift1_hi = f_shift1_reg & ~SHIFT_WIDTH'((1 << FINE) - 1);
 wire [XW-1:0] f_t1 = (XW'(f_x1_reg) << 1) >> f_shift1_hi;
@@ -57,13 +49,7 @@ always @(*) begin
                && t_f_reg == FINE'(f_shift1_reg));                   // R0
     end
     if (f_loaded[1]) begin
-        assert(f_out2 == f_spec_reg);                                // R1
-    end
-    if (OUT_REG == 0 && f_loaded[1]) begin
-        assert(out == f_out2);
-    end
-    if (OUT_REG == 1 && f_loaded[2]) begin
-        assert(out == f_spec3_reg);                                  // R2
+        assert(out == f_spec_reg);                                   // R1
     end
 end
 
@@ -71,7 +57,7 @@ always @(*) begin
     cover(f_loaded[1] && hi_reg && !(|v[TW-1:OUT_WIDTH]));
     cover(f_loaded[1] && !hi_reg && |v[TW-1:OUT_WIDTH]);
     cover(f_loaded[1] && !hi_reg && v[TW-1:OUT_WIDTH] == 1 && v[OUT_WIDTH-1:0] == 0);  // exactly 2^OUT_WIDTH
-    cover(f_loaded[1] && f_shift_reg == 0 && f_out2 != 0 && f_out2 != {OUT_WIDTH{1'b1}});
+    cover(f_loaded[1] && f_shift_reg == 0 && out != 0 && out != {OUT_WIDTH{1'b1}});
     cover(f_loaded[1] && !sat && f_reg == FINE'((1 << FINE) - 1) && f_shift_reg >= SHIFT_WIDTH'(1 << FINE)
-          && f_out2 != 0 && f_out2 != {OUT_WIDTH{1'b1}});
+          && out != 0 && out != {OUT_WIDTH{1'b1}});
 end

@@ -135,31 +135,28 @@ assign err = err_reg;
 // ---------------------------------------------------------------- burst length
 // The next burst's length, min(beats left, MAX_BURST_LEN, beats to the 4 KiB boundary), is
 // formed in two register steps from addr_reg and req_left_reg: the page limit (lim_reg, fresh a
-// cycle after they settle: lim_fresh_reg), then the length (len_reg, fresh a cycle after that,
-// which go_reg below includes). A burst can be requested every third cycle at most, which keeps the length
+// cycle after they settle: lim_fresh_reg), then the length (len_reg, fresh a cycle after that:
+// len_fresh_reg). A burst can be requested every third cycle at most, which keeps the length
 // arithmetic out of the request path and costs nothing while bursts are longer than three beats;
 // the first request comes three cycles after the start (burst_lim(), burst_min():
 // axi_burst_len.vh, included above).
 reg [BLW-1:0] lim_reg;
 reg lim_fresh_reg;
 reg [BLW-1:0] len_reg;
+reg len_fresh_reg;
 wire [BLW-1:0] len = len_reg;
 
-// The request's conditions but AR's handshake are one register, go_reg, set a cycle ahead: the
-// length is fresh (lim_fresh_reg a cycle ago, and no request, start or cancel since), beats were
-// left to request and the credit was at least MAX_BURST_LEN (>= len) a cycle ago, which is exact
-// or safe whenever the length is fresh (no request, start or cancel in the two cycles before, so
-// neither req_left_reg nor the credit fell since). A burst then waits for room for the longest
-// burst, not for its own length: the same at full rate, where the FIFO has room. A flush needs no
-// term of its own: it runs with no beat left to request (a cancel clears req_left_reg, and no
-// start is taken while it runs), so go_reg is low throughout it (formal/axi_rd_dma_props.vh).
-// The request is then one gate from three registers and AR's ready, not six.
-reg go_reg;
+// The request's other conditions come from registers set a cycle ahead too, exact or safe
+// whenever len_fresh_reg is high (no request, start or cancel in the two cycles before, so neither
+// req_left_reg nor the credit fell since): req_left_nz_reg is req_left_reg != 0; credit_ok_reg
+// says the credit was at least MAX_BURST_LEN (>= len) a cycle ago. A burst then waits for room
+// for the longest burst, not for its own length: the same at full rate, where the FIFO has room.
+reg req_left_nz_reg, credit_ok_reg;
 
 // The address update: a burst never crosses a 4 KiB page, so its bytes are added to the page
 // offset alone (13 bits with the carry out of the page) and the page number above takes its
 // increment, formed a cycle ahead (addr_hi_inc_reg, current whenever lim_fresh_reg is high, and so
-// whenever go_reg is: addr_reg did not change at the last edge), when the burst ends on the
+// whenever len_fresh_reg is: addr_reg did not change at the last edge), when the burst ends on the
 // boundary: the length's register is in front of a 13-bit carry chain and a multiplexer, not a
 // 40-bit chain.
 localparam HW = ADDR_WIDTH - 12;
@@ -167,7 +164,8 @@ reg [HW-1:0] addr_hi_inc_reg;
 wire [12:0] page_sum = {1'b0, addr_reg[11:0]} + 13'(32'(len) << BSH);
 wire [ADDR_WIDTH-1:0] addr_after = {page_sum[12] ? addr_hi_inc_reg : addr_reg[ADDR_WIDTH-1:12], page_sum[11:0]};
 
-wire issue = go_reg && (!arvalid_reg || m_axi_arready);
+wire issue = len_fresh_reg && !flush_reg && req_left_nz_reg && (!arvalid_reg || m_axi_arready)
+             && credit_ok_reg;
 wire accept_start = start && !busy_reg && !cancel;
 
 // ---------------------------------------------------------------- R into the FIFO
@@ -298,8 +296,9 @@ always @(posedge clk) begin
     lim_reg <= burst_lim(addr_reg[11:BSH]);
     lim_fresh_reg <= !(issue || accept_start || cancel);
     len_reg <= burst_min(lim_reg, req_left_reg);
-    go_reg <= lim_fresh_reg && !(issue || accept_start || cancel) && req_left_reg != 0
-              && credit_reg >= CW'(MAX_BURST_LEN);
+    len_fresh_reg <= lim_fresh_reg && !(issue || accept_start || cancel);
+    req_left_nz_reg <= req_left_reg != 0;
+    credit_ok_reg <= credit_reg >= CW'(MAX_BURST_LEN);
 
     // a cancel in the same cycle wins: a start beside it would leave flush set with beats to
     // request, which nothing would ever request (found by formal/axi_rd_dma.sby)
@@ -322,7 +321,9 @@ always @(posedge clk) begin
         pop_d_reg <= 1'b0;
         err_reg <= 1'b0;
         lim_fresh_reg <= 1'b0;
-        go_reg <= 1'b0;
+        len_fresh_reg <= 1'b0;
+        req_left_nz_reg <= 1'b0;
+        credit_ok_reg <= 1'b0;
     end
 end
 

@@ -14,10 +14,10 @@
  * A = sat(rnd(w * rstd0 * rstd1 * rstd2, min(a_shift, SH_A_MAX)), 32) is formed
  * here when the parameters are written (param_wr_*), not per point, and stored
  * in the PE; a_shift (A_SHIFT) must be stable while they are written. mu, rstd
- * and w > 0 reach the PE on the write; A follows A_DELAY = 7 cycles later (its
+ * and w > 0 reach the PE on the write; A follows A_DELAY = 6 cycles later (its
  * first products, their operand registers for the second product, that product,
- * the shift's three stages and the saturated result each get a register), which
- * is in time: the first point after the write reads A at its stage 14 (A_STAGE).
+ * the shift's two stages and the rounding each get a register), which is in time:
+ * the first point after the write reads A at its stage 14 (A_STAGE).
  * In K-means mode axis j's squared difference is shifted left by 2 * km_shift[j]
  * (KM_SHIFT: every axis in the finest axis' unit, docs/numerics.md section 5).
  * Parameters may be written only while no point is in the pipeline (the core
@@ -112,8 +112,8 @@ localparam N_ROM = (N_LOOKUP + 1) / 2;
 localparam STAGES = 18;
 // the PE stage whose register takes A Phi (rtl/calprob_pe.v): a point reads A on entering it
 localparam A_STAGE = 14;
-// cycles from a parameter write to its A in the PE's register (the steps below)
-localparam A_DELAY = 7;
+// cycles from a parameter write to its A in a_new_q6, ready for the PE's register (the steps below)
+localparam A_DELAY = 6;
 
 initial begin
     if (K_MAX < 1) begin
@@ -149,17 +149,16 @@ always @(posedge clk) begin
 end
 
 // amplitude of the parameters being written: the exact product, rounded by the A shift, saturated,
-// in A_DELAY = 7 registered steps: w r0 and r1 r2; the same again, the second product's operand
+// in six registered steps (A_DELAY): w r0 and r1 r2; the same again, the second product's operand
 // registers (a multiplier's input registers: no product feeds another unregistered); their
-// product; its shift (rtl/rnd_shift.v's three registers: OUT_REG, the fine step and saturation
-// flag apart from their select, which ended the IP's worst ECP5 paths); A = sat(rnd(a_full, a_sh), 32)
+// product; its shift (rtl/rnd_shift.v's two registers); A = sat(rnd(a_full, a_sh), 32)
 localparam BW_W1 = BW_PI + BW_RSTD;
 localparam BW_W2 = 2 * BW_RSTD;
 reg [BW_W1-1:0] a_p01_q1, a_p01_q2;
 reg [BW_W2-1:0] a_p23_q1, a_p23_q2;
 reg [BW_AF-1:0] a_full_q3;
 wire [BW_A-1:0] a_rnd;
-reg [BW_A-1:0] a_new_q7;
+reg [BW_A-1:0] a_new_q6;
 reg [A_DELAY-1:0] a_en_reg;
 reg [A_DELAY*KIW-1:0] a_k_reg;
 wire [5:0] a_sh = a_shift > 6'(SH_A_MAX) ? 6'(SH_A_MAX) : a_shift;
@@ -167,8 +166,7 @@ wire [5:0] a_sh = a_shift > 6'(SH_A_MAX) ? 6'(SH_A_MAX) : a_shift;
 rnd_shift #(
     .IN_WIDTH(BW_AF),
     .OUT_WIDTH(BW_A),
-    .SHIFT_WIDTH(6),
-    .OUT_REG(1)
+    .SHIFT_WIDTH(6)
 )
 a_rnd_inst (
     .clk(clk),
@@ -184,7 +182,7 @@ always @(posedge clk) begin
     a_p01_q2 <= a_p01_q1;
     a_p23_q2 <= a_p23_q1;
     a_full_q3 <= BW_AF'(a_p01_q2) * BW_AF'(a_p23_q2);
-    a_new_q7 <= a_rnd;
+    a_new_q6 <= a_rnd;
     a_en_reg <= {a_en_reg[A_DELAY-2:0], param_wr_en};
     a_k_reg <= {a_k_reg[(A_DELAY-1)*KIW-1:0], param_wr_k};
     if (rst) begin
@@ -225,7 +223,7 @@ generate
             .wr_rstd(param_wr_rstd),
             .wr_live(param_wr_w != {BW_PI{1'b0}}),
             .wr_a_en(a_en_reg[A_DELAY-1] && a_k_reg[(A_DELAY-1)*KIW +: KIW] == KIW'(k)),
-            .wr_a(a_new_q7),
+            .wr_a(a_new_q6),
             .z(s_axis_tdata),
             .phi_addr(phi_addr[3*k*PHI_AW +: 3*PHI_AW]),
             .phi_data(phi_data[3*k*PHI_BW +: 3*PHI_BW]),

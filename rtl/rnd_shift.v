@@ -5,8 +5,7 @@
 /*
  * Rounded, saturated right shift (docs/numerics.md section 3):
  *   out = sat(rnd(x, shift), OUT_WIDTH) = min(floor((x + 2^(shift-1)) / 2^shift), 2^OUT_WIDTH - 1)
- * (rnd(x, 0) = x), in two register stages (three with OUT_REG) and a short
- * combinational tail,
+ * (rnd(x, 0) = x), in one register stage and a short combinational tail,
  * without a full-width rounding adder in front of the shifter: with y = floor(2x / 2^shift),
  *   rnd(x, shift) = floor((y + 1) / 2) = y[OUT_WIDTH:1] + y[0]
  * for every shift >= 0 (for shift >= 1, y = floor(x / 2^(shift-1)), and adding
@@ -29,16 +28,11 @@
  *     ones when the high flag or a bit of u from OUT_WIDTH + f + 1 up is set
  *     (those are exactly the results of 2^OUT_WIDTH or more: u < 2^(TW+1) and
  *     f + 1 <= 2^FINE, and t >= 2^TW alone gives a result >= 2^(TW - 2^FINE)).
- *   Stage 3 (OUT_REG = 1 only): the fine step's low OUT_WIDTH bits and the
- *     saturation flag get a register, so that out is one select from registers
- *     (CalProb's A, off the per-point path, where the fine step, the flag and the
- *     select in one cycle ended the IP's worst ECP5 paths: docs/synthesis.md).
- * On an edge with en high every register moves (stage 1 takes the new x and
- * shift, each later stage the result of the one before): the instantiating
- * pipeline's enable; out is combinational from the last stage, so the pipeline
- * registers it in its next stage (CalProb's g and A, AllocateResp's r).
- * Latency: 2 + OUT_REG cycles (edges with en high) to the last stage; out is
- * combinational from it.
+ * On an edge with en high both registers move (stage 1 takes the new x and
+ * shift, stage 2 the result of stage 1): the instantiating pipeline's enable; out
+ * is combinational from stage 2, so the pipeline registers it in its next stage
+ * (CalProb's g and A, AllocateResp's r).
+ * Latency: 2 cycles (edges with en high) to stage 2; out is combinational from it.
  * formal/rnd_shift.sby proves out equal to the direct formula at the widths of
  * the three instances.
  */
@@ -46,9 +40,7 @@ module rnd_shift #
 (
     parameter IN_WIDTH = 48,
     parameter OUT_WIDTH = 16,
-    parameter SHIFT_WIDTH = 6,
-    // 1: a third register between the fine step and the saturating select (stage 3)
-    parameter OUT_REG = 0
+    parameter SHIFT_WIDTH = 6
 )
 (
     input  wire                    clk,
@@ -68,10 +60,6 @@ localparam XW = IN_WIDTH + 1 > TW ? IN_WIDTH + 1 : TW + 1;
 initial begin
     if (IN_WIDTH < OUT_WIDTH) begin
         $error("IN_WIDTH (%0d) must be at least OUT_WIDTH (%0d) (instance %m)", IN_WIDTH, OUT_WIDTH);
-        $finish;
-    end
-    if (OUT_REG != 0 && OUT_REG != 1) begin
-        $error("OUT_REG must be 0 or 1 (instance %m)");
         $finish;
     end
 end
@@ -108,23 +96,7 @@ end
 // u >> (f + 1): its low OUT_WIDTH bits are the result, the rest must be 0
 wire [TW-1:0] v = u_reg >> f_reg;
 wire sat = hi_reg || |v[TW-1:OUT_WIDTH];
-
-generate
-    if (OUT_REG) begin : gen_out_reg
-        // stage 3: the fine step's result bits and whether it saturates
-        reg [OUT_WIDTH-1:0] v_reg;
-        reg sat_reg;
-        always @(posedge clk) begin
-            if (en) begin
-                v_reg <= v[OUT_WIDTH-1:0];
-                sat_reg <= sat;
-            end
-        end
-        assign out = sat_reg ? {OUT_WIDTH{1'b1}} : v_reg;
-    end else begin : gen_out_comb
-        assign out = sat ? {OUT_WIDTH{1'b1}} : v[OUT_WIDTH-1:0];
-    end
-endgenerate
+assign out = sat ? {OUT_WIDTH{1'b1}} : v[OUT_WIDTH-1:0];
 
 `ifdef FORMAL_RND_SHIFT
 `include "rnd_shift_props.vh"

@@ -35,7 +35,7 @@ measures how far). Harness paths are one LUT deep; the logic-level report lists 
 timing_harness. (nextpnr names a flip-flop by the net it drives, so a harness input register shows
 up in a critical path as `dut.<port>`.)
 
-    python -m pymodel.hw.timing [--quick] [--k-pnr 2] [--k-levels 128] [--seeds 3] [--out-dir out/timing]
+    python -m pymodel.hw.timing [--quick] [--k-pnr 2] [--k-levels 128] [--seeds 5] [--out-dir out/timing]
         [--pin-site left|right|none] [--freq MHZ] [--pack-mult-output] [--nextpnr-arg ARG ...]
 
 Writes out/timing/summary.json: ``fmax_mhz`` per placed design, the reference's under
@@ -680,7 +680,10 @@ def main(argv=None) -> int:
     ap.add_argument("--preset", default="exp5")
     ap.add_argument("--k-pnr", type=int, default=2, help="K_MAX of the placed core and IP (ECP5)")
     ap.add_argument("--k-levels", type=int, default=128, help="K_MAX of the UltraScale+ logic-level run")
-    ap.add_argument("--seeds", type=int, default=3, help="placement seeds of the core, the IP and the reference")
+    # 5, not 3: the IP's seeds spread over 9 MHz, and its median of three (150.4) and of five (147.7)
+    # fell on opposite sides of issue 12's 150 MHz on the same RTL (docs/synthesis.md, "Where it stands")
+    ap.add_argument("--seeds", type=int, default=5,
+                    help="placement seeds of the core, the IP and the two references (the median is the figure)")
     ap.add_argument("--quick", action="store_true",
                     help="the reference and one module (calprob_pe) placed, logic levels of calprob_pe: a check "
                          "of the flow, not the figures")
