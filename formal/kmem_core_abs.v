@@ -40,7 +40,8 @@ module kmem_core #
     parameter ACC_ETA = 28,
     parameter ACC_RHO = 36,
     parameter ACC_TAU = 42,
-    parameter CNT_WIDTH = 21
+    parameter CNT_WIDTH = 21,
+    parameter PACK_RZ = 1
 )
 (
     input  wire                    clk,

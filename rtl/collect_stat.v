@@ -17,6 +17,14 @@
  * The accumulation is a six-stage pipeline (z and r registered twice; z^2;
  * the products' operands; the products; the adders): a point is in the
  * accumulators five edges after the edge that took it.
+ * PACK_RZ = 1 (the default, for a 27 x 18 multiplier: the ZCU102's DSP48E2)
+ * packs each component's r z_x and r z_y into one product of z_x + z_y 2^P
+ * (P = BW_R + BW_Z + 1), formed here once for every component: five products a
+ * component instead of six, the same statistics (rtl/collect_stat_acc.v). It
+ * applies only where the packed operand fits 27 bits and r 17 (Exp5's 8-bit
+ * formats; the 16-bit presets keep two products). PACK_RZ = 0 for 18 x 18
+ * multiplier blocks (ECP5's MULT18X18D, on which the packed product takes two
+ * blocks and an adder: make timing places the ECP5 proxy with 0).
  *
  * After the point with tlast, the statistics block is streamed out as 64-bit
  * words in DDR order: for k < k_active the record eta, rho_x, rho_y, rho_z,
@@ -47,7 +55,9 @@ module collect_stat #
     parameter ACC_RHO = 36,
     parameter ACC_TAU = 42,
     // width of the point and dropped counters
-    parameter CNT_WIDTH = 21
+    parameter CNT_WIDTH = 21,
+    // 1: r z_x and r z_y in one product per component where it fits 27 x 18 (above)
+    parameter PACK_RZ = 1
 )
 (
     input  wire                      clk,
@@ -123,6 +133,11 @@ wire finish = m_valid_reg && m_axis_tready && m_last_reg;
 // every component's products (a register fed by a register: a multiplier's input registers)
 reg [3*BW_Z-1:0] z1_reg, z2_reg, z3_reg, z4_reg;
 reg [6*BW_Z-1:0] zsq3_reg, zsq4_reg;
+// the packed operand z_x + z_y 2^P_RHO beside the squares (a sum, then a register fed by a register)
+localparam P_RHO = BW_R + BW_Z + 1;
+localparam ZXW = BW_Z + P_RHO + 1;
+localparam PACK_XY = PACK_RZ != 0 && ZXW <= 27 && BW_R + 1 <= 18;
+reg [ZXW-1:0] zxy3_reg, zxy4_reg;
 
 genvar j, k;
 generate
@@ -142,6 +157,13 @@ always @(posedge clk) begin
     z3_reg <= z2_reg;
     z4_reg <= z3_reg;
     zsq4_reg <= zsq3_reg;
+    if (PACK_XY) begin
+        zxy3_reg <= {z2_reg[2*BW_Z-1], z2_reg[BW_Z +: BW_Z], {P_RHO{1'b0}}}
+                    + {{(P_RHO+1){z2_reg[BW_Z-1]}}, z2_reg[0 +: BW_Z]};
+    end else begin
+        zxy3_reg <= {ZXW{1'b0}};
+    end
+    zxy4_reg <= zxy3_reg;
     pipe_reg <= {pipe_reg[3:0], take};
     if (rst) begin
         pipe_reg <= 5'd0;
@@ -160,6 +182,7 @@ generate
             .ACC_ETA(ACC_ETA),
             .ACC_RHO(ACC_RHO),
             .ACC_TAU(ACC_TAU),
+            .PACK_XY(PACK_XY ? 1 : 0),
             .REC_BITS(REC_BITS)
         )
         acc_inst (
@@ -169,6 +192,7 @@ generate
             .r(s_r_axis_tdata[k*BW_R +: BW_R]),
             .z4(z4_reg),
             .zsq4(zsq4_reg),
+            .zxy4(zxy4_reg),
             .rec(rec_bits[k])
         );
     end

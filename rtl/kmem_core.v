@@ -52,7 +52,9 @@ module kmem_core #
     parameter ACC_ETA = 28,
     parameter ACC_RHO = 36,
     parameter ACC_TAU = 42,
-    parameter CNT_WIDTH = 21
+    parameter CNT_WIDTH = 21,
+    // CollectStat's r z packing: 1 for 27 x 18 multipliers (DSP48E2), 0 for 18 x 18 (rtl/collect_stat.v)
+    parameter PACK_RZ = 1
 )
 (
     input  wire                    clk,
@@ -157,7 +159,7 @@ allocate_resp #(
 // ---------------------------------------------------------------- CollectStat
 collect_stat #(
     .K_MAX(K_MAX), .BW_Z(BW_Z), .BW_R(BW_R), .SH_TAU(SH_TAU), .ACC_ETA(ACC_ETA), .ACC_RHO(ACC_RHO),
-    .ACC_TAU(ACC_TAU), .CNT_WIDTH(CNT_WIDTH)
+    .ACC_TAU(ACC_TAU), .CNT_WIDTH(CNT_WIDTH), .PACK_RZ(PACK_RZ)
 ) collect_stat_inst (
     .clk(clk), .rst(rst), .k_active(k_active),
     .s_r_axis_tdata(ar_data), .s_r_axis_tuser(ar_drop), .s_r_axis_tlast(ar_last), .s_r_axis_tvalid(ar_valid),

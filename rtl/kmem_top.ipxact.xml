@@ -1087,6 +1087,11 @@
             <ipxact:name>LOG2_N_MAX</ipxact:name>
             <ipxact:value>LOG2_N_MAX</ipxact:value>
           </ipxact:moduleParameter>
+          <ipxact:moduleParameter parameterId="MODEL_PACK_RZ" resolve="user" dataType="integer">
+            <ipxact:name>PACK_RZ</ipxact:name>
+            <ipxact:description>CollectStat's r z packing: 1 for 27 x 18 multipliers (DSP48E2), 0 for 18 x 18 (rtl/collect_stat.v)</ipxact:description>
+            <ipxact:value>PACK_RZ</ipxact:value>
+          </ipxact:moduleParameter>
           <ipxact:moduleParameter parameterId="MODEL_DATA_WIDTH" resolve="user" dataType="integer">
             <ipxact:name>DATA_WIDTH</ipxact:name>
             <ipxact:description>AXI4 master: data and address bits, ID bits, the longest burst, the read FIFO's beats</ipxact:description>
@@ -1718,6 +1723,10 @@
     <ipxact:parameter parameterId="LOG2_N_MAX" resolve="user" type="longint">
       <ipxact:name>LOG2_N_MAX</ipxact:name>
       <ipxact:value>20</ipxact:value>
+    </ipxact:parameter>
+    <ipxact:parameter parameterId="PACK_RZ" resolve="user" type="longint">
+      <ipxact:name>PACK_RZ</ipxact:name>
+      <ipxact:value>1</ipxact:value>
     </ipxact:parameter>
     <ipxact:parameter parameterId="DATA_WIDTH" resolve="user" type="longint">
       <ipxact:name>DATA_WIDTH</ipxact:name>

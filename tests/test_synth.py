@@ -34,15 +34,17 @@ def test_core_synthesis(tmp_path, k_max):
 
 
 def test_lut_mul_moves_the_small_products_out_of_the_dsps(tmp_path):
-    """--lut-mul 8: CollectStat's products (r * z, r * z^2: an 8-bit r; z^2 of an 8-bit z) leave the
-    DSP48E2s for LUTs, and nothing else changes but the LUT count."""
+    """--lut-mul 8: CollectStat's products (r * z_z, r * z^2: an 8-bit r; z^2 of an 8-bit z) leave the
+    DSP48E2s for LUTs, all but the packed r * (z_x + z_y 2^17), whose narrower operand is r with a sign
+    bit (9 bits), and nothing else changes but the LUT count."""
     runs = {}
     for w in (0, 8):
         assert synth.main(["--top", "collect_stat", "--k", "1", "--lut-mul", str(w), "--out-dir", str(tmp_path)]) == 0
         name = "collect_stat-exp5-k1" + (f"-lutmul{w}" if w else "")
         runs[w] = json.loads((tmp_path / name / "synth.json").read_text())
-    # one component: r * z and r * z^2 per axis (6), z^2 per axis in CollectStat (3)
-    assert runs[0]["DSP"] == 9 and runs[8]["DSP"] == 0
+    # one component: r * z_x and r * z_y packed in one, r * z_z, r * z^2 per axis (5); z^2 per axis in
+    # CollectStat (3); with W = 8 the packed product stays
+    assert runs[0]["DSP"] == 8 and runs[8]["DSP"] == 1
     assert runs[8]["LUT"] > runs[0]["LUT"] and runs[8]["FF"] == runs[0]["FF"]
     assert runs[8]["lut_mul"] == 8
 

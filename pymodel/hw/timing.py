@@ -122,6 +122,13 @@ def _venv_tool(name: str) -> str:
     return str(exe)
 
 
+# designs with CollectStat, placed on ECP5 with its r z packing off (PACK_RZ = 0): the packed product
+# is for a 27 x 18 multiplier; on ECP5's 18 x 18 MULT18X18D it takes the same two blocks plus an adder
+# (measured: the core's median of five seeds 156.6 -> 143.6 MHz with it; docs/synthesis.md). The
+# UltraScale+ runs (make synth, the logic levels) keep the RTL's default, 1.
+ECP5_UNPACKED = ("collect_stat", "kmem_core", "kmem_top")
+
+
 def module_params(top: str, preset: str, k_max: int) -> dict:
     if top == REFERENCE[0]:
         return dict(REFERENCE[1])
@@ -735,6 +742,8 @@ def main(argv=None) -> int:
         placed = [REFERENCE[0]] + [d for d in a.designs.split(",") if d != REFERENCE[0]]
     for top in placed:
         params = module_params(top, a.preset, a.k_pnr)
+        if top in ECP5_UNPACKED:
+            params["PACK_RZ"] = 0
         seeds = a.seeds if top in (REFERENCE[0], MULT_REFERENCE, "kmem_core", "kmem_top") and not a.quick else 1
         r = ecp5(out / f"ecp5-{top}", top, params, seeds, pack_mult=not a.no_pack_mult, pin_site=a.pin_site,
                  freq=a.freq, pack_mult_output=a.pack_mult_output, nextpnr_args=tuple(a.nextpnr_arg))

@@ -125,11 +125,14 @@ async def run_test_throughput_and_latency(dut):
 
 # ------------------------------------------------------------------ pytest entry
 
-# K_MAX = 12: both readout stages select (2 bits each) and records 12 to 15 are padding
-CASES = [("exp5", 4), ("exp2", 3), ("exp5", 1), ("exp5", 12)]
+# K_MAX = 12: both readout stages select (2 bits each) and records 12 to 15 are padding. Exp5 packs
+# r z_x and r z_y into one product (PACK_RZ = 1, the default); "exp5-pack0" is the same with two
+# products, as on an 18 x 18 multiplier (ECP5); Exp2's 16-bit operands do not fit the packing.
+CASES = [("exp5", 4, {}), ("exp2", 3, {}), ("exp5", 1, {}), ("exp5", 12, {}), ("exp5", 4, {"PACK_RZ": 0})]
 
 
-@pytest.mark.parametrize("preset,k_max", CASES, ids=lambda v: str(v))
+@pytest.mark.parametrize("preset,k_max,params", CASES,
+                         ids=[f"{p}-{k}" + "".join(f"-{n.lower()}{v}" for n, v in q.items()) for p, k, q in CASES])
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
-def test_collect_stat(sim, preset, k_max, monkeypatch):
-    run_module(sim, "collect_stat", HERE, preset=preset, k_max=k_max, monkeypatch=monkeypatch)
+def test_collect_stat(sim, preset, k_max, params, monkeypatch):
+    run_module(sim, "collect_stat", HERE, preset=preset, k_max=k_max, monkeypatch=monkeypatch, parameters=params)
