@@ -20,8 +20,9 @@
  * P_RHO bits are r z_x exactly (|r z_x| < 2^(P_RHO-1)); the bits above are
  * floor(r zxy / 2^P_RHO) = r z_y - 1 when r z_x < 0, so rho_y adds them with
  * the low field's sign bit as a carry-in (one adder: {rho_y, c} + {hi, c},
- * shifted down a bit). Exact: the same rho_x and rho_y as two products. All of it is cleared on an edge with clear
- * high (clear wins); clear must not come while a point is in the pipeline.
+ * shifted down a bit). Exact: the same rho_x and rho_y as two products.
+ * All of it is cleared on an edge with clear high (clear wins); clear must not
+ * come while a point is in the pipeline.
  * rec holds the accumulators packed without padding, {tau_z, tau_y, tau_x,
  * rho_z, rho_y, rho_x, eta} (REC_BITS = ACC_ETA + 3 ACC_RHO + 3 ACC_TAU bits),
  * straight from the registers; CollectStat selects a record and widens its

@@ -126,7 +126,7 @@ async def run_test_throughput_and_latency(dut):
 # ------------------------------------------------------------------ pytest entry
 
 # K_MAX = 12: both readout stages select (2 bits each) and records 12 to 15 are padding. Exp5 packs
-# r z_x and r z_y into one product (PACK_RZ = 1, the default); "exp5-pack0" is the same with two
+# r z_x and r z_y into one product (PACK_RZ = 1, the default); "exp5-4-pack_rz0" is the same with two
 # products, as on an 18 x 18 multiplier (ECP5); Exp2's 16-bit operands do not fit the packing.
 CASES = [("exp5", 4, {}), ("exp2", 3, {}), ("exp5", 1, {}), ("exp5", 12, {}), ("exp5", 4, {"PACK_RZ": 0})]
 
