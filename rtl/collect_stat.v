@@ -182,7 +182,7 @@ generate
             .ACC_ETA(ACC_ETA),
             .ACC_RHO(ACC_RHO),
             .ACC_TAU(ACC_TAU),
-            .PACK_XY(PACK_XY ? 1 : 0),
+            .PACK_XY(PACK_XY),
             .REC_BITS(REC_BITS)
         )
         acc_inst (

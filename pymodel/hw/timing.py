@@ -124,8 +124,8 @@ def _venv_tool(name: str) -> str:
 
 # designs with CollectStat, placed on ECP5 with its r z packing off (PACK_RZ = 0): the packed product
 # is for a 27 x 18 multiplier; on ECP5's 18 x 18 MULT18X18D it takes the same two blocks plus an adder
-# (measured: the core's median of five seeds 156.6 -> 143.6 MHz with it; docs/synthesis.md). The
-# UltraScale+ runs (make synth, the logic levels) keep the RTL's default, 1.
+# (measured with --ecp5-pack-rz; docs/synthesis.md, "The DSP budget"). The UltraScale+ runs (make
+# synth, the logic levels) keep the RTL's default, 1.
 ECP5_UNPACKED = ("collect_stat", "kmem_core", "kmem_top")
 
 
@@ -695,6 +695,9 @@ def main(argv=None) -> int:
                     help="the reference and one module (calprob_pe) placed, logic levels of calprob_pe: a check "
                          "of the flow, not the figures")
     ap.add_argument("--no-top", action="store_true", help="do not place kmem_top")
+    ap.add_argument("--ecp5-pack-rz", action="store_true",
+                    help="ECP5: place CollectStat's designs with the RTL's r z packing (PACK_RZ = 1) instead of 0 "
+                         "(an experiment: the packing is for 27 x 18 multipliers)")
     ap.add_argument("--no-levels", action="store_true")
     ap.add_argument("--no-pnr", action="store_true", help="the logic levels only (no ECP5 place-and-route)")
     ap.add_argument("--designs", help="place only these designs (comma-separated module names; the "
@@ -742,7 +745,7 @@ def main(argv=None) -> int:
         placed = [REFERENCE[0]] + [d for d in a.designs.split(",") if d != REFERENCE[0]]
     for top in placed:
         params = module_params(top, a.preset, a.k_pnr)
-        if top in ECP5_UNPACKED:
+        if top in ECP5_UNPACKED and not a.ecp5_pack_rz:
             params["PACK_RZ"] = 0
         seeds = a.seeds if top in (REFERENCE[0], MULT_REFERENCE, "kmem_core", "kmem_top") and not a.quick else 1
         r = ecp5(out / f"ecp5-{top}", top, params, seeds, pack_mult=not a.no_pack_mult, pin_site=a.pin_site,
