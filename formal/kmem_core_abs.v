@@ -41,7 +41,8 @@ module kmem_core #
     parameter ACC_RHO = 36,
     parameter ACC_TAU = 42,
     parameter CNT_WIDTH = 21,
-    parameter PACK_RZ = 1
+    parameter PACK_RZ = 1,
+    parameter A_DSP27 = 1
 )
 (
     input  wire                    clk,

@@ -59,7 +59,9 @@ module calprob #
     // LUT index = u >> SH_LUT
     parameter SH_LUT = 5,
     // A = rnd(w * r0 * r1 * r2, min(a_shift, SH_A_MAX)); SH_A_MAX = max(0, BW_PI + 3 * BW_RSTD - 32)
-    parameter SH_A_MAX = 0
+    parameter SH_A_MAX = 0,
+    // the PEs' A Phi: 1 for 27 x 18 multipliers (DSP48E2), 0 for 18 x 18 (rtl/calprob_pe.v)
+    parameter A_DSP27 = 1
 )
 (
     input  wire                    clk,
@@ -205,6 +207,7 @@ generate
             .BW_DIST(BW_DIST),
             .BW_L(BW_L),
             .BW_A(BW_A),
+            .A_DSP27(A_DSP27),
             .SH_MU(SH_MU),
             .SH_U(SH_U),
             .SH_LUT(SH_LUT),

@@ -27,12 +27,17 @@
  * product's operands; 3 prod; 4 u, and the first two axes' d^2 scaled and summed beside the
  * third's scaled; 5 the ROM read, far and dist; 6 phi (the ROM's output register); 7 the phi operands;
  * 8 phi0 phi1; 9 phi01 rounded; 10 the operands phi01, phi2; 11 phi01 phi2; 12 Phi rounded;
- * 13 the operand Phi; 14 A Phi in two 16-bit halves; 15 their sum g_full; 16 g's coarse shift and
- * 17 its rounding (rnd_inst's two registers); 18 out.
+ * 13 the operand Phi; 14 A Phi as two partial products, A's high BW_AH bits times Phi and A's
+ * low BW_AL bits times Phi; 15 their sum g_full; 16 g's coarse shift and 17 its rounding
+ * (rnd_inst's two registers); 18 out.
  * Every product reads its operands straight from registers that nothing but a register feeds
  * (a DSP's input registers: A/B of a DSP48E2, the input registers of an ECP5 MULT18X18D), has
  * a register after it (M), and its rounding a stage of its own, so no stage holds more than
- * one multiplier or one adder, and no logic sits between a register and a multiplier.
+ * one multiplier or one adder, and no logic sits between a register and a multiplier. The one
+ * exception is stage 14's low partial product with A_DSP27 (the default): A's low BW_AL = 6 bits
+ * times Phi is a sum of six gated copies of Phi (a carry-save tree and one adder, no multiplier),
+ * so that the high one, 26 x 16, is one DSP48E2 (a 27 x 18 signed multiplier holds both operands
+ * unsigned) where A's two 16-bit halves took two: -1 DSP a component, the same g_full.
  * Every stage moves on `advance` (CalProb's pipeline control); the PE has no valid bits of its own.
  * The parameters (mu, rstd, whether w > 0) are written on wr_en, the amplitude
  * A = w rstd0 rstd1 rstd2 formed by CalProb on wr_a_en (a few cycles later).
@@ -57,6 +62,11 @@ module calprob_pe #
     parameter BW_L = 11,
     // amplitude bits
     parameter BW_A = 32,
+    // A Phi's multipliers: 1, A's high 26 bits times Phi in one 27 x 18 signed multiplier (a
+    // DSP48E2) and its low BW_A - 26 bits times Phi from LUTs; 0, A's two halves times Phi in two
+    // multipliers (for 18 x 18 blocks, ECP5's MULT18X18D, where a 26 x 16 product is two blocks
+    // and an adder)
+    parameter A_DSP27 = 1,
     // mu LSB = 2^SH_MU grid units
     parameter SH_MU = 0,
     // u = rnd(|d| * rstd, SH_U); negative: shift left
@@ -171,11 +181,11 @@ reg [PHI_BW-1:0] phi2_q8, phi2_q9, phi2_q10;
 reg [PHI_BW-1:0] phi01_q9, phi01_q10;
 reg [2*PHI_BW-1:0] big_q11;
 reg [PHI_BW-1:0] big_phi_q12, big_phi_q13;
-// stage 14: A Phi as two partial products (A's low and high halves); stage 15: their sum;
-// stages 16 and 17: its shift (rnd_inst's registers); stage 18: the output word
-localparam BW_AL = BW_A / 2;
-localparam BW_AH = BW_A - BW_AL;
-reg [BW_AL+PHI_BW-1:0] g_lo_q14;
+// stage 14: A Phi as two partial products, A's high BW_AH bits times Phi (a multiplier) and its
+// low BW_AL bits times Phi (A_DSP27: from LUTs and carry chains, else a multiplier); stage 15:
+// their sum; stages 16 and 17: its shift (rnd_inst's registers); stage 18: the output word
+localparam BW_AH = A_DSP27 ? (BW_A > 26 ? 26 : BW_A) : BW_A - BW_A / 2;
+localparam BW_AL = BW_A - BW_AH;
 reg [BW_AH+PHI_BW-1:0] g_hi_q14;
 reg [BW_A+PHI_BW-1:0] g_full_q15;
 reg [BW_V-1:0] out_q18;
@@ -257,12 +267,47 @@ always @(posedge clk) begin
         big_q11 <= phi01_q10 * phi2_q10;
         big_phi_q12 <= PHI_BW'((big_q11 + PHI_HALF) >> PHI_BW);
         big_phi_q13 <= big_phi_q12;
-        g_lo_q14 <= a_reg[BW_AL-1:0] * big_phi_q13;
         g_hi_q14 <= a_reg[BW_A-1:BW_AL] * big_phi_q13;
-        g_full_q15 <= ((BW_A+PHI_BW)'(g_hi_q14) << BW_AL) + (BW_A+PHI_BW)'(g_lo_q14);
         out_q18 <= alg ? BW_V'(dist_q[17]) : BW_V'({far_q[17], g_q18});
     end
 end
+
+generate
+    if (BW_AL > 0 && A_DSP27) begin : gen_a_lut
+        // A's low bits times Phi without a multiplier: the sum of Phi << b over A's set bits b
+        localparam BW_LO = BW_AL + PHI_BW;
+        reg [BW_LO-1:0] lo_sum;
+        reg [BW_LO-1:0] g_lo_q14;
+        integer b;
+        always @* begin
+            lo_sum = {BW_LO{1'b0}};
+            for (b = 0; b < BW_AL; b = b + 1) begin
+                lo_sum = lo_sum + ({BW_LO{a_reg[b]}} & (BW_LO'(big_phi_q13) << b));
+            end
+        end
+        always @(posedge clk) begin
+            if (advance) begin
+                g_lo_q14 <= lo_sum;
+                // {A_hi Phi + (A_lo Phi >> BW_AL), A_lo Phi's low bits}: A Phi < 2^(BW_A + PHI_BW)
+                g_full_q15 <= {g_hi_q14 + (BW_AH+PHI_BW)'(g_lo_q14 >> BW_AL), g_lo_q14[BW_AL-1:0]};
+            end
+        end
+    end else if (BW_AL > 0) begin : gen_a_mul
+        reg [BW_AL+PHI_BW-1:0] g_lo_q14;
+        always @(posedge clk) begin
+            if (advance) begin
+                g_lo_q14 <= a_reg[BW_AL-1:0] * big_phi_q13;
+                g_full_q15 <= ((BW_A+PHI_BW)'(g_hi_q14) << BW_AL) + (BW_A+PHI_BW)'(g_lo_q14);
+            end
+        end
+    end else begin : gen_a_dsp
+        always @(posedge clk) begin
+            if (advance) begin
+                g_full_q15 <= g_hi_q14;
+            end
+        end
+    end
+endgenerate
 
 assign out = out_q18;
 

@@ -54,7 +54,9 @@ module kmem_core #
     parameter ACC_TAU = 42,
     parameter CNT_WIDTH = 21,
     // CollectStat's r z packing: 1 for 27 x 18 multipliers (DSP48E2), 0 for 18 x 18 (rtl/collect_stat.v)
-    parameter PACK_RZ = 1
+    parameter PACK_RZ = 1,
+    // CalProb's A Phi: 1 for 27 x 18 multipliers (one DSP48E2 and LUTs), 0 for 18 x 18 (rtl/calprob_pe.v)
+    parameter A_DSP27 = 1
 )
 (
     input  wire                    clk,
@@ -121,7 +123,8 @@ wire cp_last, cp_valid, ar_ready;
 
 calprob #(
     .K_MAX(K_MAX), .BW_Z(BW_Z), .BW_MU(BW_MU), .BW_RSTD(BW_RSTD), .BW_PI(BW_PI), .BW_G(BW_G),
-    .BW_DIST(BW_DIST), .BW_L(BW_L), .SH_MU(SH_MU), .SH_U(SH_U), .SH_LUT(SH_LUT), .SH_A_MAX(SH_A_MAX)
+    .BW_DIST(BW_DIST), .BW_L(BW_L), .SH_MU(SH_MU), .SH_U(SH_U), .SH_LUT(SH_LUT), .SH_A_MAX(SH_A_MAX),
+    .A_DSP27(A_DSP27)
 ) calprob_inst (
     .clk(clk), .rst(rst), .alg(alg), .g_shift(g_shift), .a_shift(a_shift), .km_shift(km_shift),
     .param_wr_en(param_wr_en), .param_wr_k(param_wr_k), .param_wr_mu(param_wr_mu),

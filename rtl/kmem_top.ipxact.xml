@@ -1092,6 +1092,11 @@
             <ipxact:description>CollectStat's r z packing: 1 for 27 x 18 multipliers (DSP48E2), 0 for 18 x 18 (rtl/collect_stat.v)</ipxact:description>
             <ipxact:value>PACK_RZ</ipxact:value>
           </ipxact:moduleParameter>
+          <ipxact:moduleParameter parameterId="MODEL_A_DSP27" resolve="user" dataType="integer">
+            <ipxact:name>A_DSP27</ipxact:name>
+            <ipxact:description>CalProb's A Phi: 1 for 27 x 18 multipliers (one DSP48E2 and LUTs), 0 for 18 x 18 (rtl/calprob_pe.v)</ipxact:description>
+            <ipxact:value>A_DSP27</ipxact:value>
+          </ipxact:moduleParameter>
           <ipxact:moduleParameter parameterId="MODEL_DATA_WIDTH" resolve="user" dataType="integer">
             <ipxact:name>DATA_WIDTH</ipxact:name>
             <ipxact:description>AXI4 master: data and address bits, ID bits, the longest burst, the read FIFO's beats</ipxact:description>
@@ -1726,6 +1731,10 @@
     </ipxact:parameter>
     <ipxact:parameter parameterId="PACK_RZ" resolve="user" type="longint">
       <ipxact:name>PACK_RZ</ipxact:name>
+      <ipxact:value>1</ipxact:value>
+    </ipxact:parameter>
+    <ipxact:parameter parameterId="A_DSP27" resolve="user" type="longint">
+      <ipxact:name>A_DSP27</ipxact:name>
       <ipxact:value>1</ipxact:value>
     </ipxact:parameter>
     <ipxact:parameter parameterId="DATA_WIDTH" resolve="user" type="longint">

@@ -85,6 +85,11 @@ MUTATIONS = [
     ("one phi table entry wrong", "rtl/phi_lut.vh",
      "phi_mem[100] = 16'd15239;", "phi_mem[100] = 16'd15238;", icarus("tb/phi_rom")),
     # far points: the far word, the key of the comparator tree in EM mode, the rescue
+    ("A's top LUT-multiplied bit dropped from A Phi", "rtl/calprob_pe.v",
+     "for (b = 0; b < BW_AL; b = b + 1) begin", "for (b = 0; b < BW_AL - 1; b = b + 1) begin",
+     icarus("tb/calprob")),
+    ("A Phi's LUT partial product not carried into the DSP one", "rtl/calprob_pe.v",
+     "g_hi_q14 + (BW_AH+PHI_BW)'(g_lo_q14 >> BW_AL)", "g_hi_q14", icarus("tb/calprob")),
     ("far word ignores w = 0", "rtl/calprob_pe.v",
      "far_q[5] <= live_reg ? idx_sum : L_DEAD;", "far_q[5] <= idx_sum;", icarus("tb/calprob")),
     ("far points dropped, not rescued", "rtl/allocate_resp.v",

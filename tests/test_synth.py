@@ -31,6 +31,9 @@ def test_core_synthesis(tmp_path, k_max):
     assert mods["calprob_pe"]["instances"] == k_max == mods["collect_stat_acc"]["instances"]
     for key in ("LUT", "FF", "DSP"):
         assert sum(r["instances"] * r[key] for r in st["modules"]) == st[key], key
+    # a PE: three |d| products, phi0 phi1, phi01 phi2 and A Phi's high 26 bits (A's low 6 bits times
+    # Phi are LUTs, A_DSP27); an accumulator set: r (z_x + z_y 2^17), r z_z and r z^2 per axis (PACK_RZ)
+    assert mods["calprob_pe"]["DSP"] == 6 and mods["collect_stat_acc"]["DSP"] == 5
 
 
 def test_lut_mul_moves_the_small_products_out_of_the_dsps(tmp_path):

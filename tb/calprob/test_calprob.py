@@ -84,6 +84,30 @@ async def run_test_both_modes(dut, idle, backpressure):
 
 
 @cocotb.test()
+async def run_test_g_shift_range(dut):
+    """G_SHIFT across its whole range (0 ... sh_g_max), not only where the PS's rule puts it: only
+    at small shifts does g depend on A Phi's low bits (the LUT-built partial product among them)."""
+    tb = TB(dut)
+    await tb.reset()
+    pr, rng = tb.pr, np.random.default_rng(11)
+    shifts = [0, pr.sh_g_max, *(int(s) for s in rng.choice(np.arange(1, pr.sh_g_max), 8, replace=False))]
+    resolved = 0  # g values neither 0 nor saturated, at shifts below A Phi's low partial product's width
+    for s in shifts:
+        # random components only (random_params' first two are its extremes: A at its top, A = 0)
+        ex = random_params(pr, rng, tb.k_max + 2)
+        fp = ip.FixedParams(mu=ex.mu[2:], rstd=ex.rstd[2:], w=ex.w[2:], a_shift=ex.a_shift, km_shift=ex.km_shift)
+        fp.g_frac = ip.a_frac(pr, fp) + pr.f_Phi - s
+        await tb.load(fp)
+        z = random_points(pr, rng, 80, fp)
+        await tb.run(z, fp, 0)
+        g = ip.calprob_em(pr, z, fp)
+        if s < 22:
+            resolved += int(np.count_nonzero((g > 0) & (g < pr.g_max)))
+    assert resolved > 0, "no g value was resolved at a small shift: the case tests nothing there"
+    assert tb.sink.empty()
+
+
+@cocotb.test()
 async def run_test_throughput_and_latency(dut):
     tb = TB(dut)
     await tb.reset()
@@ -100,10 +124,14 @@ async def run_test_throughput_and_latency(dut):
 
 
 
-CASES = [("exp5", 4), ("exp2", 2), ("exp4", 3), ("exp3", 1)]
+# A Phi is A's high 26 bits times Phi in one multiplier plus its low 6 bits times Phi from LUTs
+# (A_DSP27 = 1, the default); "exp5-4-a_dsp270" is A's two halves in two multipliers, as on 18 x 18
+# multipliers (ECP5)
+CASES = [("exp5", 4, {}), ("exp2", 2, {}), ("exp4", 3, {}), ("exp3", 1, {}), ("exp5", 4, {"A_DSP27": 0})]
 
 
-@pytest.mark.parametrize("preset,k_max", CASES, ids=lambda v: str(v))
+@pytest.mark.parametrize("preset,k_max,params", CASES,
+                         ids=[f"{p}-{k}" + "".join(f"-{n.lower()}{v}" for n, v in q.items()) for p, k, q in CASES])
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
-def test_calprob(sim, preset, k_max, monkeypatch):
-    run_module(sim, "calprob", HERE, preset=preset, k_max=k_max, monkeypatch=monkeypatch)
+def test_calprob(sim, preset, k_max, params, monkeypatch):
+    run_module(sim, "calprob", HERE, preset=preset, k_max=k_max, monkeypatch=monkeypatch, parameters=params)
