@@ -25,7 +25,8 @@
  * block RAM's own read register).
  * Stages (registers named <what>_q<stage>): 1 |d| and the product's second operand; 2 the
  * product's operands; 3 prod; 4 u, and the first two axes' d^2 scaled and summed beside the
- * third's scaled; 5 the ROM read, far and dist; 6 phi (the ROM's output register); 7 the phi operands;
+ * third's scaled; 5 the ROM read, dist, and the first two table indices summed beside the third;
+ * 6 phi (the ROM's output register) and far; 7 the phi operands;
  * 8 phi0 phi1; 9 phi01 rounded; 10 the operands phi01, phi2; 11 phi01 phi2; 12 Phi rounded;
  * 13 the operand Phi; 14 A Phi as two partial products, A's high BW_AH bits times Phi and A's
  * low BW_AL bits times Phi; 15 their sum g_full; 16 g's coarse shift and 17 its rounding
@@ -168,11 +169,14 @@ reg [BW_M-1:0] prod_q3 [0:2];
 // them; stage 5: D (one adder a stage); stage 6 on: D waits beside the phi chain
 reg [BW_UI-1:0] u_q4 [0:2];
 reg [BW_DIST-1:0] dsq01_q4, dsq2_q4;
-// stage 6: phi (the ROM's output registers); stage 7: the phi products' operand registers;
-// far and dist wait beside the phi chain
+// stage 5: the far word's first two indices summed, the third beside them (as D's three axes a
+// stage earlier); stage 6: phi (the ROM's output registers) and the far word; stage 7: the phi
+// products' operand registers; far and dist wait beside the phi chain
+reg [BW_L-1:0] idx01_q5;
+reg [PHI_AW-1:0] idx2_q5;
 wire [PHI_BW-1:0] phi_q6 [0:2];
 reg [PHI_BW-1:0] phi_q7 [0:2];
-reg [BW_L-1:0] far_q [5:17];
+reg [BW_L-1:0] far_q [6:17];
 reg [BW_DIST-1:0] dist_q [5:17];
 // stages 8-13: phi0 phi1 and phi2; phi01 rounded; the operands phi01, phi2; phi01 phi2;
 // Phi rounded; the operand Phi
@@ -241,8 +245,7 @@ wire [BW_DIST-1:0] dsq0 = BW_DIST'(prod_q3[0]) << {km_shift_reg[1:0], 1'b0};
 wire [BW_DIST-1:0] dsq1 = BW_DIST'(prod_q3[1]) << {km_shift_reg[3:2], 1'b0};
 wire [BW_DIST-1:0] dsq2 = BW_DIST'(prod_q3[2]) << {km_shift_reg[5:4], 1'b0};
 // the far word: the three clamped indices summed, the L1 distance in units of sigma / 64
-wire [BW_L-1:0] idx_sum = BW_L'(phi_addr[0 +: PHI_AW]) + BW_L'(phi_addr[PHI_AW +: PHI_AW])
-                        + BW_L'(phi_addr[2*PHI_AW +: PHI_AW]);
+wire [BW_L-1:0] idx01 = BW_L'(phi_addr[0 +: PHI_AW]) + BW_L'(phi_addr[PHI_AW +: PHI_AW]);
 
 integer st;
 
@@ -251,8 +254,10 @@ always @(posedge clk) begin
         dsq01_q4 <= dsq0 + dsq1;
         dsq2_q4 <= dsq2;
         dist_q[5] <= dsq01_q4 + dsq2_q4;
-        far_q[5] <= live_reg ? idx_sum : L_DEAD;
-        for (st = 6; st <= 17; st = st + 1) begin
+        idx01_q5 <= idx01;
+        idx2_q5 <= phi_addr[2*PHI_AW +: PHI_AW];
+        far_q[6] <= live_reg ? idx01_q5 + BW_L'(idx2_q5) : L_DEAD;
+        for (st = 7; st <= 17; st = st + 1) begin
             far_q[st] <= far_q[st-1];
         end
         for (st = 6; st <= 17; st = st + 1) begin
