@@ -84,12 +84,13 @@ MUTATIONS = [
     ("ROM ignores its enable", "rtl/phi_rom.v", "    if (en) begin", "    if (1'b1) begin", icarus("tb/phi_rom")),
     ("one phi table entry wrong", "rtl/phi_lut.vh",
      "phi_mem[100] = 16'd15239;", "phi_mem[100] = 16'd15238;", icarus("tb/phi_rom")),
-    # far points: the far word, the key of the comparator tree in EM mode, the rescue
+    # A Phi's two partial products: A's high bits in a DSP48E2, its low bits from LUTs (A_DSP27)
     ("A's top LUT-multiplied bit dropped from A Phi", "rtl/calprob_pe.v",
      "for (b = 0; b < BW_AL; b = b + 1) begin", "for (b = 0; b < BW_AL - 1; b = b + 1) begin",
      icarus("tb/calprob")),
     ("A Phi's LUT partial product not carried into the DSP one", "rtl/calprob_pe.v",
      "g_hi_q14 + (BW_AH+PHI_BW)'(g_lo_q14 >> BW_AL)", "g_hi_q14", icarus("tb/calprob")),
+    # far points: the far word, the key of the comparator tree in EM mode, the rescue
     ("far word ignores w = 0", "rtl/calprob_pe.v",
      "far_q[6] <= live_reg ? idx01_q5 + BW_L'(idx2_q5) : L_DEAD;", "far_q[6] <= idx01_q5 + BW_L'(idx2_q5);",
      icarus("tb/calprob")),
