@@ -1,6 +1,7 @@
 """calprob: g (EM) and D (K-means) per component equal pymodel.core.ip.calprob_em / calprob_km
 integer for integer; idle x backpressure; parameter extremes (RStd 1 and max, w 0 and max,
-means at the range limits), points at the range limits, throughput and latency."""
+means at the range limits), points at the range limits, G_SHIFT over its whole range, throughput
+and latency."""
 
 from __future__ import annotations
 
