@@ -132,6 +132,10 @@ initial begin
         $error("BW_L must hold three table indices and BW_V both modes' words (instance %m)");
         $finish;
     end
+    if (A_DSP27 && BW_A <= 26) begin
+        $error("A_DSP27 splits A (%0d bits) into 26 bits and the rest: BW_A must exceed 26 (instance %m)", BW_A);
+        $finish;
+    end
 end
 
 reg signed [BW_MU-1:0] mu_reg [0:2];
@@ -188,7 +192,7 @@ reg [PHI_BW-1:0] big_phi_q12, big_phi_q13;
 // stage 14: A Phi as two partial products, A's high BW_AH bits times Phi (a multiplier) and its
 // low BW_AL bits times Phi (A_DSP27: from LUTs and carry chains, else a multiplier); stage 15:
 // their sum; stages 16 and 17: its shift (rnd_inst's registers); stage 18: the output word
-localparam BW_AH = A_DSP27 ? (BW_A > 26 ? 26 : BW_A) : BW_A - BW_A / 2;
+localparam BW_AH = A_DSP27 ? 26 : BW_A - BW_A / 2;
 localparam BW_AL = BW_A - BW_AH;
 reg [BW_AH+PHI_BW-1:0] g_hi_q14;
 reg [BW_A+PHI_BW-1:0] g_full_q15;
@@ -278,7 +282,7 @@ always @(posedge clk) begin
 end
 
 generate
-    if (BW_AL > 0 && A_DSP27) begin : gen_a_lut
+    if (A_DSP27) begin : gen_a_lut
         // A's low bits times Phi without a multiplier: the sum of Phi << b over A's set bits b
         localparam BW_LO = BW_AL + PHI_BW;
         reg [BW_LO-1:0] lo_sum;
@@ -297,18 +301,12 @@ generate
                 g_full_q15 <= {g_hi_q14 + (BW_AH+PHI_BW)'(g_lo_q14 >> BW_AL), g_lo_q14[BW_AL-1:0]};
             end
         end
-    end else if (BW_AL > 0) begin : gen_a_mul
+    end else begin : gen_a_mul
         reg [BW_AL+PHI_BW-1:0] g_lo_q14;
         always @(posedge clk) begin
             if (advance) begin
                 g_lo_q14 <= a_reg[BW_AL-1:0] * big_phi_q13;
                 g_full_q15 <= ((BW_A+PHI_BW)'(g_hi_q14) << BW_AL) + (BW_A+PHI_BW)'(g_lo_q14);
-            end
-        end
-    end else begin : gen_a_dsp
-        always @(posedge clk) begin
-            if (advance) begin
-                g_full_q15 <= g_hi_q14;
             end
         end
     end

@@ -92,7 +92,9 @@ async def run_test_g_shift_range(dut):
     await tb.reset()
     pr, rng = tb.pr, np.random.default_rng(11)
     shifts = [0, pr.sh_g_max, *(int(s) for s in rng.choice(np.arange(1, pr.sh_g_max), 8, replace=False))]
-    resolved = 0  # g values neither 0 nor saturated, at shifts below A Phi's low partial product's width
+    # A Phi's low partial product (A's bits below the 26 the DSP48E2 takes, times Phi; rtl/calprob_pe.v)
+    low_width = pr.bw_A - 26 + pr.bw_Phi
+    resolved = 0  # g values neither 0 nor saturated, at shifts below the low partial product's width
     for s in shifts:
         # random components only (random_params' first two are its extremes: A at its top, A = 0)
         ex = random_params(pr, rng, tb.k_max + 2)
@@ -102,7 +104,7 @@ async def run_test_g_shift_range(dut):
         z = random_points(pr, rng, 80, fp)
         await tb.run(z, fp, 0)
         g = ip.calprob_em(pr, z, fp)
-        if s < 22:
+        if s < low_width:
             resolved += int(np.count_nonzero((g > 0) & (g < pr.g_max)))
     assert resolved > 0, "no g value was resolved at a small shift: the case tests nothing there"
     assert tb.sink.empty()
