@@ -20,7 +20,9 @@
 //      cancel no burst is requested, the output stays idle, and once busy falls
 //      the FIFO and the output register are empty (no beat left over for the
 //      next transfer's consumer);
-//   D6 busy stays high while any requested beat is due.
+//   D6 busy stays high while any requested beat is due;
+//   D7 a beat taken from R enters the FIFO with TLAST exactly when it is the transfer's last
+//      (TLAST is rcv_left_reg == 1: the count of beats not yet arrived is 1 exactly then).
 // Inductive strengthening (asserted too, so that k-induction closes): the FIFO
 // credit (credit + beats requested and not arrived + the inner FIFO's words, read
 // from its formal-only output f_words, + the slot popped in the cycle before = FIFO_DEPTH) and the block's bookkeeping.
@@ -208,6 +210,17 @@ always @(*) begin
         assert(32'(credit_reg) + 32'(pending_reg) + 32'(f_fifo_words) + 32'(pop_d_reg) == FIFO_DEPTH);
         // a flush runs with no beat left to request (its end then ignores req_left_reg)
         assert(!flush_reg || req_left_reg == 0);
+        // TLAST is the count's compare; the count is the beats not yet arrived (those requested
+        // minus those outstanding, pending_reg)
+        if (f_active && !f_cancelled) begin
+            assert(32'(rcv_left_reg) + 32'(f_requested) == 32'(f_beats) + 32'(pending_reg));
+            if (f_r_hs) begin
+                assert((rcv_left_reg == 1) == (32'(f_requested) + 1 == 32'(f_beats) + 32'(pending_reg)));  // D7
+            end
+        end
+        if (!f_active && !f_cancelled) begin
+            assert(rcv_left_reg == 0);  // (a cancel leaves the count where it was)
+        end
     end
 end
 

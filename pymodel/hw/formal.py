@@ -88,6 +88,8 @@ MUTATIONS = [
      "(flush_reg && (fifo_valid || landed_reg));", "(flush_reg && fifo_valid);", True),
     ("a cancel leaves busy low while the flush starts", "axi_rd_dma.sby", "axi_rd_dma.v",
      "busy_reg <= accept_start || cancel || busy_now;", "busy_reg <= accept_start || busy_now;", False),
+    ("TLAST a beat late (the count behind it loaded one beat long)", "axi_rd_dma.sby", "axi_rd_dma.v",
+     "        rcv_left_reg <= beats;", "        rcv_left_reg <= beats + 1'b1;", False),
     ("write burst ignores the 4 KiB boundary", "stat_writer.sby", "axi_burst_len.vh",
      "        burst_lim = PAGE_NEAR || 32'(bi) > PAGE_FROM ? BLW'(PAGE_BEATS - 32'(bi)) : BLW'(MAX_BURST_LEN);",
      "        burst_lim = BLW'(MAX_BURST_LEN);", True),
