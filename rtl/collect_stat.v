@@ -183,7 +183,8 @@ generate
             .ACC_RHO(ACC_RHO),
             .ACC_TAU(ACC_TAU),
             .PACK_XY(PACK_XY),
-            .REC_BITS(REC_BITS)
+            .REC_BITS(REC_BITS),
+            .ZXW(ZXW)
         )
         acc_inst (
             .clk(clk),

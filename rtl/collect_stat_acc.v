@@ -39,7 +39,10 @@ module collect_stat_acc #
     // 1: r z_x and r z_y as one product of the packed operand zxy4 (above)
     parameter PACK_XY = 0,
     // record width (derived; CollectStat passes the same expression)
-    parameter REC_BITS = ACC_ETA + 3 * ACC_RHO + 3 * ACC_TAU
+    parameter REC_BITS = ACC_ETA + 3 * ACC_RHO + 3 * ACC_TAU,
+    // zxy4's width, signed z_x + z_y 2^P_RHO, BW_Z + P_RHO + 1 (its most negative needs the extra
+    // bit; derived, a parameter so that the port below can use it; CollectStat passes its own)
+    parameter ZXW = 2 * BW_Z + BW_R + 2
 )
 (
     input  wire                 clk,
@@ -59,8 +62,14 @@ module collect_stat_acc #
 
 localparam P_RHO = BW_R + BW_Z + 1;  // signed r * z
 localparam P_TAU = BW_R + 2 * BW_Z;  // unsigned r * z^2
-localparam ZXW = BW_Z + P_RHO + 1;   // signed z_x + z_y 2^P_RHO (its most negative needs the extra bit)
 localparam PXW = ZXW + BW_R + 1;     // signed r * zxy
+
+initial begin
+    if (REC_BITS != ACC_ETA + 3 * ACC_RHO + 3 * ACC_TAU || ZXW != BW_Z + P_RHO + 1) begin
+        $error("REC_BITS and ZXW are derived parameters: leave them at their defaults (instance %m)");
+        $finish;
+    end
+end
 
 // r and en through stages 1-4 (index 0 is stage 1), then beside the products (stage 5)
 reg [4:0] en_reg;
