@@ -70,19 +70,20 @@ def _cosim(pts, k, km, em, repeats, rows) -> dict:
     cycles = sum(r["cycles"])
     idle_rate = w["idle_sim_cycles"] / w["idle_sim_s"]
     sim_only = cycles / idle_rate
+    frame_rate = cycles / w["hw_passes"]
     # Python's share is the frame's hardware time less the simulator's alone, two separate timings:
     # when the second exceeds the first, the share is below what this machine's noise resolves
     py_share = w["hw_passes"] - sim_only
     py_text = (f"Python PS during passes {py_share:.1f} s" if py_share >= 0 else
                f"Python PS during passes not resolved (the idle run simulated {idle_rate / 1e3:.1f}K cycles/s, "
-               f"the frame {cycles / w['hw_passes'] / 1e3:.1f}K: their difference, {py_share:.1f} s, is noise)")
+               f"the frame {frame_rate / 1e3:.1f}K: their difference, {py_share:.1f} s, is noise)")
     out = {"median_frame_s": med, "runs_s": walls, "first_build_and_warmup_s": build_s, "cycles_total": cycles,
            "split_s": {"hardware_passes": w["hw_passes"], "of_which_simulator_alone": sim_only,
                        "of_which_python_ps_and_registers": py_share,
                        "python_share_resolved": py_share >= 0,
                        "ps_between_passes": w["ps_other"], "model_check_in_host": w["model_check_host"],
                        "check_after_simulation": w["check_after_sim"]},
-           "sim_cycles_per_s_python_idle": idle_rate, "sim_cycles_per_s_in_frame": cycles / w["hw_passes"],
+           "sim_cycles_per_s_python_idle": idle_rate, "sim_cycles_per_s_in_frame": frame_rate,
            "ratio_vs_fixed_model": med / rows["fixed_exp5"]["median_s"],
            "ratio_vs_sklearn": med / rows["sklearn"]["median_s"]}
     print(f"cosim (Verilator, K_MAX=128) median {med:7.2f} s per frame  (runs: " + ", ".join(f"{t:.2f}" for t in walls)

@@ -17,9 +17,8 @@ from ..core import spec
 from .simenv import RTL, RTL_MODULES
 
 SOURCES = RTL_MODULES
-# BRAM in RAMB36 tiles (a RAMB18 counts half, as stat_counts counts them): the XCZU9EG has 912,
-# i.e. 1,824 RAMB18s, the figure the paper's Table II lists as available (until this was found,
-# the shares here divided RAMB36 units by that RAMB18 count, half the true share)
+# BRAM in RAMB36 tiles, the unit the counts here use (a RAMB18 is half): the XCZU9EG has 912, i.e.
+# 1,824 RAMB18s, the figure the paper's Table II lists as available
 ZCU102 = {"LUT": 274_080, "FF": 548_160, "DSP": 2_520, "BRAM": 912}
 DEFAULT_SH_U = -4  # the RTL default (kmem_top, kmem_core, calprob, calprob_pe)
 # GAME at K = 128 (Table II), fractions
