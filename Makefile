@@ -36,7 +36,7 @@ help:
 	@echo "make fps     - Table III (ms per pass, fps) from the co-simulation's cycle counts"
 	@echo "make timing  - timing proxies: ECP5 place-and-route fmax (core, IP, modules, reference) and UltraScale+ logic levels"
 	@echo "make bench   - timing benchmark: fixed-point model and float reference vs scikit-learn"
-	@echo "make synth   - Yosys synth_xilinx of the IP at K_MAX=128 (SYNTH_TOP=kmem_core, SYNTH_K=, SYNTH_PRESET=, SYNTH_LUT_MUL=)"
+	@echo "make synth   - Yosys synth_xilinx of the IP at K_MAX=128 (SYNTH_TOP=kmem_core, SYNTH_K=, SYNTH_PRESET=, SYNTH_LUT_MUL=, SYNTH_PHI_LOGIC=)"
 	@echo "make clean   - remove build and output folders"
 
 # ---------------------------------------------------------------- setup
@@ -114,8 +114,10 @@ SYNTH_K ?= 128
 SYNTH_PRESET ?= exp5
 # products with an operand of at most SYNTH_LUT_MUL bits built from LUTs (0: every product in a DSP48E2)
 SYNTH_LUT_MUL ?= 0
+# CalProb's phi look-ups a PE reads from the table in logic instead of block RAM (0..3; empty: the RTL's 1)
+SYNTH_PHI_LOGIC ?=
 synth: setup
-	$(VPY) -m pymodel.hw.synth --top $(SYNTH_TOP) --preset $(SYNTH_PRESET) --k $(SYNTH_K) --lut-mul $(SYNTH_LUT_MUL) --out-dir $(OUT)/synth
+	$(VPY) -m pymodel.hw.synth --top $(SYNTH_TOP) --preset $(SYNTH_PRESET) --k $(SYNTH_K) --lut-mul $(SYNTH_LUT_MUL) $(if $(SYNTH_PHI_LOGIC),--phi-logic $(SYNTH_PHI_LOGIC)) --out-dir $(OUT)/synth
 
 # Two timing proxies (pymodel/hw/timing.py, docs/synthesis.md): ECP5 post-route fmax at TIMING_K_PNR and
 # UltraScale+ logic levels per module at TIMING_K_LEVELS

@@ -42,7 +42,8 @@ module kmem_core #
     parameter ACC_TAU = 42,
     parameter CNT_WIDTH = 21,
     parameter PACK_RZ = 1,
-    parameter A_DSP27 = 1
+    parameter A_DSP27 = 1,
+    parameter PHI_LOGIC = 1
 )
 (
     input  wire                    clk,

@@ -8,9 +8,20 @@
  *
  * PE k (gen_pe[k], rtl/calprob_pe.v) computes, for the point z, g_k and the
  * far word L_k (EM) or the exact squared distance D_k (K-means), and the output
- * word k (BW_V bits) is {L_k, g_k} or D_k. The 3 * K_MAX phi look-ups (three
- * per PE) are served by ceil(3 * K_MAX / 2) dual-port ROMs (gen_phi_rom[r],
- * rtl/phi_rom.v: one block RAM each), look-ups 2r and 2r + 1 on ROM r.
+ * word k (BW_V bits) is {L_k, g_k} or D_k. Each PE makes three phi look-ups a
+ * point; PHI_LOGIC of them (the last ones, j >= 3 - PHI_LOGIC) read a copy of
+ * the table built from logic, one each (gen_pe[k].gen_lookup[j].gen_logic,
+ * rtl/phi_rom_lut.v), and the other NB = 3 - PHI_LOGIC share block RAMs: the
+ * NB * K_MAX look-ups, PE k's look-up j numbered k * NB + j, are served by
+ * ceil(NB * K_MAX / 2) dual-port ROMs (gen_phi_rom[r], rtl/phi_rom.v: one block
+ * RAM each), look-ups 2r and 2r + 1 on ROM r. With PHI_LOGIC = 1 (the default)
+ * ROM k serves PE k's first two look-ups and its third is in logic: K_MAX
+ * RAMB18s where all three in block RAM take 1.5 K_MAX, for about 80 LUTs a PE on
+ * UltraScale+ (docs/synthesis.md), where the table's logic is one slice deep per
+ * bit (LUT6, MUXF7, MUXF8, MUXF9). On a device of 4-input LUTs it is a tree of
+ * several (ECP5: the core's worst path in two of five placements), so build
+ * there with PHI_LOGIC = 0. Both ROMs read in two enabled cycles, so PHI_LOGIC
+ * changes resources and paths, never a value or a cycle.
  * A = sat(rnd(w * rstd0 * rstd1 * rstd2, min(a_shift, SH_A_MAX)), 32) is formed
  * here when the parameters are written (param_wr_*), not per point, and stored
  * in the PE; a_shift (A_SHIFT) must be stable while they are written. mu, rstd
@@ -61,7 +72,9 @@ module calprob #
     // A = rnd(w * r0 * r1 * r2, min(a_shift, SH_A_MAX)); SH_A_MAX = max(0, BW_PI + 3 * BW_RSTD - 32)
     parameter SH_A_MAX = 0,
     // the PEs' A Phi: 1 for 27 x 18 multipliers (DSP48E2), 0 for 18 x 18 (rtl/calprob_pe.v)
-    parameter A_DSP27 = 1
+    parameter A_DSP27 = 1,
+    // phi look-ups a PE reads from a table in logic instead of block RAM, 0..3 (above)
+    parameter PHI_LOGIC = 1
 )
 (
     input  wire                    clk,
@@ -109,8 +122,12 @@ localparam BW_AF = BW_PI + 3 * BW_RSTD;
 // the phi table's address and word width (rtl/phi_rom.v checks them against rtl/phi_lut.vh)
 localparam PHI_AW = 9;
 localparam PHI_BW = 16;
-localparam N_LOOKUP = 3 * K_MAX;
-localparam N_ROM = (N_LOOKUP + 1) / 2;
+// the look-ups in block RAM: NB a PE, N_BLOOKUP in all, on N_ROM dual-port ROMs; the buses
+// between the PEs and the ROMs one ROM wide when there is none (PHI_LOGIC = 3)
+localparam NB = 3 - PHI_LOGIC;
+localparam N_BLOOKUP = NB * K_MAX;
+localparam N_ROM = (N_BLOOKUP + 1) / 2;
+localparam N_ROM_W = N_ROM > 0 ? N_ROM : 1;
 localparam STAGES = 18;
 // the PE stage whose register takes A Phi (rtl/calprob_pe.v): a point reads A on entering it
 localparam A_STAGE = 14;
@@ -120,6 +137,10 @@ localparam A_DELAY = 6;
 initial begin
     if (K_MAX < 1) begin
         $error("K_MAX must be >= 1 (instance %m)");
+        $finish;
+    end
+    if (PHI_LOGIC < 0 || PHI_LOGIC > 3) begin
+        $error("PHI_LOGIC (%0d) must be 0..3: the phi look-ups of a PE in logic (instance %m)", PHI_LOGIC);
         $finish;
     end
     if (BW_MU > BW_Z) begin
@@ -193,12 +214,15 @@ always @(posedge clk) begin
 end
 
 // ---------------------------------------------------------------- processing elements
-wire [N_LOOKUP*PHI_AW-1:0] phi_addr;
-wire [2*N_ROM*PHI_BW-1:0] phi_data;
+wire [2*N_ROM_W*PHI_AW-1:0] rom_addr;
+wire [2*N_ROM_W*PHI_BW-1:0] rom_data;
 
-genvar k, r;
+genvar k, j, r;
 generate
     for (k = 0; k < K_MAX; k = k + 1) begin : gen_pe
+        wire [3*PHI_AW-1:0] phi_addr;
+        wire [3*PHI_BW-1:0] phi_data;
+
         calprob_pe #(
             .BW_Z(BW_Z),
             .BW_MU(BW_MU),
@@ -228,21 +252,38 @@ generate
             .wr_a_en(a_en_reg[A_DELAY-1] && a_k_reg[(A_DELAY-1)*KIW +: KIW] == KIW'(k)),
             .wr_a(a_new_q6),
             .z(s_axis_tdata),
-            .phi_addr(phi_addr[3*k*PHI_AW +: 3*PHI_AW]),
-            .phi_data(phi_data[3*k*PHI_BW +: 3*PHI_BW]),
+            .phi_addr(phi_addr),
+            .phi_data(phi_data),
             .out(m_axis_tdata[k*BW_V +: BW_V])
         );
+
+        for (j = 0; j < 3; j = j + 1) begin : gen_lookup
+            if (j < NB) begin : gen_block
+                // block-RAM look-up k * NB + j
+                assign rom_addr[(k*NB+j)*PHI_AW +: PHI_AW] = phi_addr[j*PHI_AW +: PHI_AW];
+                assign phi_data[j*PHI_BW +: PHI_BW] = rom_data[(k*NB+j)*PHI_BW +: PHI_BW];
+            end else begin : gen_logic
+                phi_rom_lut #(
+                    .ADDR_WIDTH(PHI_AW),
+                    .DATA_WIDTH(PHI_BW)
+                )
+                rom_inst (
+                    .clk(clk),
+                    .en(advance),
+                    .addr(phi_addr[j*PHI_AW +: PHI_AW]),
+                    .data(phi_data[j*PHI_BW +: PHI_BW])
+                );
+            end
+        end
+    end
+
+    // the ports beyond the last block-RAM look-up read entry 0, unused: the last ROM's second
+    // port when N_BLOOKUP is odd, the whole (ROM-less) bus when it is 0
+    if (N_BLOOKUP < 2 * N_ROM_W) begin : gen_rom_tail
+        assign rom_addr[2*N_ROM_W*PHI_AW-1 : N_BLOOKUP*PHI_AW] = {(2*N_ROM_W-N_BLOOKUP)*PHI_AW{1'b0}};
     end
 
     for (r = 0; r < N_ROM; r = r + 1) begin : gen_phi_rom
-        // with an odd number of look-ups the last ROM's second port reads entry 0, unused
-        wire [PHI_AW-1:0] addr_b;
-        if (2 * r + 1 < N_LOOKUP) begin : gen_pair
-            assign addr_b = phi_addr[(2*r+1)*PHI_AW +: PHI_AW];
-        end else begin : gen_single
-            assign addr_b = {PHI_AW{1'b0}};
-        end
-
         phi_rom #(
             .ADDR_WIDTH(PHI_AW),
             .DATA_WIDTH(PHI_BW)
@@ -250,16 +291,21 @@ generate
         rom_inst (
             .clk(clk),
             .en(advance),
-            .addr_a(phi_addr[2*r*PHI_AW +: PHI_AW]),
-            .addr_b(addr_b),
-            .data_a(phi_data[2*r*PHI_BW +: PHI_BW]),
-            .data_b(phi_data[(2*r+1)*PHI_BW +: PHI_BW])
+            .addr_a(rom_addr[2*r*PHI_AW +: PHI_AW]),
+            .addr_b(rom_addr[(2*r+1)*PHI_AW +: PHI_AW]),
+            .data_a(rom_data[2*r*PHI_BW +: PHI_BW]),
+            .data_b(rom_data[(2*r+1)*PHI_BW +: PHI_BW])
         );
+    end
+
+    if (N_ROM == 0) begin : gen_no_rom
+        assign rom_data = {2*PHI_BW{1'b0}};
+        wire [2*PHI_AW+2*PHI_BW-1:0] rom_unused = {rom_addr, rom_data};
     end
 endgenerate
 
-// the last ROM's second port: unused when N_LOOKUP is odd (otherwise PE K_MAX-1's last look-up)
-wire [PHI_BW-1:0] phi_unused = phi_data[2*N_ROM*PHI_BW-1 -: PHI_BW];
+// the last ROM's second port: unused when N_BLOOKUP is odd (otherwise PE K_MAX-1's last block look-up)
+wire [PHI_BW-1:0] phi_unused = rom_data[2*N_ROM_W*PHI_BW-1 -: PHI_BW];
 
 `ifndef SYNTHESIS
 `ifndef FORMAL

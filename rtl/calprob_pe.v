@@ -18,11 +18,12 @@
  * The |d| product of stage 2 is shared: its second operand is rstd (EM) or |d|
  * (K-means), so each axis needs one multiplier for both modes.
  *
- * The phi table is outside the PE (rtl/phi_rom.v, shared by two look-ups):
- * phi_addr is the stage-4 index, clamped to the last entry, which reads 0 like
- * every index beyond the table (pymodel/core/spec.py checks it); phi_data is the
- * ROM's output register, read with the same enable: stage 6 (stage 5 is the
- * block RAM's own read register).
+ * The phi table is outside the PE (CalProb's: a block RAM shared by two
+ * look-ups, rtl/phi_rom.v, or the table in logic, rtl/phi_rom_lut.v, as its
+ * PHI_LOGIC says): phi_addr is the stage-4 index, clamped to the last entry,
+ * which reads 0 like every index beyond the table (pymodel/core/spec.py checks
+ * it); phi_data is the ROM's output register, read with the same enable: stage 6
+ * (stage 5 is the block RAM's own read register, or the logic ROM's address one).
  * Stages (registers named <what>_q<stage>): 1 |d| and the product's second operand; 2 the
  * product's operands; 3 prod; 4 u, and the first two axes' d^2 scaled and summed beside the
  * third's scaled; 5 the ROM read, dist, and the first two table indices summed beside the third;
@@ -74,7 +75,7 @@ module calprob_pe #
     parameter SH_U = -4,
     // ROM index = u >> SH_LUT
     parameter SH_LUT = 5,
-    // phi table: address and word width (rtl/phi_rom.v checks them against the table)
+    // phi table: address and word width (rtl/phi_rom.v and phi_rom_lut.v check them against the table)
     parameter PHI_AW = 9,
     parameter PHI_BW = 16,
     // output word width: max(BW_G + BW_L, BW_DIST)

@@ -56,7 +56,9 @@ module kmem_core #
     // CollectStat's r z packing: 1 for 27 x 18 multipliers (DSP48E2), 0 for 18 x 18 (rtl/collect_stat.v)
     parameter PACK_RZ = 1,
     // CalProb's A Phi: 1 for 27 x 18 multipliers (one DSP48E2 and LUTs), 0 for 18 x 18 (rtl/calprob_pe.v)
-    parameter A_DSP27 = 1
+    parameter A_DSP27 = 1,
+    // CalProb's phi look-ups a PE reads from a table in logic instead of block RAM, 0..3 (rtl/calprob.v)
+    parameter PHI_LOGIC = 1
 )
 (
     input  wire                    clk,
@@ -124,7 +126,7 @@ wire cp_last, cp_valid, ar_ready;
 calprob #(
     .K_MAX(K_MAX), .BW_Z(BW_Z), .BW_MU(BW_MU), .BW_RSTD(BW_RSTD), .BW_PI(BW_PI), .BW_G(BW_G),
     .BW_DIST(BW_DIST), .BW_L(BW_L), .SH_MU(SH_MU), .SH_U(SH_U), .SH_LUT(SH_LUT), .SH_A_MAX(SH_A_MAX),
-    .A_DSP27(A_DSP27)
+    .A_DSP27(A_DSP27), .PHI_LOGIC(PHI_LOGIC)
 ) calprob_inst (
     .clk(clk), .rst(rst), .alg(alg), .g_shift(g_shift), .a_shift(a_shift), .km_shift(km_shift),
     .param_wr_en(param_wr_en), .param_wr_k(param_wr_k), .param_wr_mu(param_wr_mu),

@@ -1097,6 +1097,11 @@
             <ipxact:description>CalProb's A Phi: 1 for 27 x 18 multipliers (one DSP48E2 and LUTs), 0 for 18 x 18 (rtl/calprob_pe.v)</ipxact:description>
             <ipxact:value>A_DSP27</ipxact:value>
           </ipxact:moduleParameter>
+          <ipxact:moduleParameter parameterId="MODEL_PHI_LOGIC" resolve="user" dataType="integer">
+            <ipxact:name>PHI_LOGIC</ipxact:name>
+            <ipxact:description>CalProb's phi look-ups a PE reads from a table in logic instead of block RAM, 0..3 (rtl/calprob.v)</ipxact:description>
+            <ipxact:value>PHI_LOGIC</ipxact:value>
+          </ipxact:moduleParameter>
           <ipxact:moduleParameter parameterId="MODEL_DATA_WIDTH" resolve="user" dataType="integer">
             <ipxact:name>DATA_WIDTH</ipxact:name>
             <ipxact:description>AXI4 master: data and address bits, ID bits, the longest burst, the read FIFO's beats</ipxact:description>
@@ -1735,6 +1740,10 @@
     </ipxact:parameter>
     <ipxact:parameter parameterId="A_DSP27" resolve="user" type="longint">
       <ipxact:name>A_DSP27</ipxact:name>
+      <ipxact:value>1</ipxact:value>
+    </ipxact:parameter>
+    <ipxact:parameter parameterId="PHI_LOGIC" resolve="user" type="longint">
+      <ipxact:name>PHI_LOGIC</ipxact:name>
       <ipxact:value>1</ipxact:value>
     </ipxact:parameter>
     <ipxact:parameter parameterId="DATA_WIDTH" resolve="user" type="longint">

@@ -60,6 +60,8 @@ module kmem_top #
     parameter PACK_RZ = 1,
     // CalProb's A Phi: 1 for 27 x 18 multipliers (one DSP48E2 and LUTs), 0 for 18 x 18 (rtl/calprob_pe.v)
     parameter A_DSP27 = 1,
+    // CalProb's phi look-ups a PE reads from a table in logic instead of block RAM, 0..3 (rtl/calprob.v)
+    parameter PHI_LOGIC = 1,
     // AXI4 master: data and address bits, ID bits, the longest burst, the read FIFO's beats
     parameter DATA_WIDTH = 128,
     parameter ADDR_WIDTH = 40,
@@ -506,7 +508,7 @@ kmem_core #(
     .K_MAX(K_MAX), .BW_Z(BW_Z), .BW_MU(BW_MU), .BW_RSTD(BW_RSTD), .BW_PI(BW_PI), .BW_G(BW_G),
     .BW_DIST(BW_DIST), .BW_L(BW_L), .BW_R(BW_R), .BW_S(BW_S), .SH_MU(SH_MU), .SH_U(SH_U), .SH_LUT(SH_LUT),
     .SH_A_MAX(SH_A_MAX), .SH_TAU(SH_TAU), .ACC_ETA(ACC_ETA), .ACC_RHO(ACC_RHO), .ACC_TAU(ACC_TAU), .CNT_WIDTH(NW),
-    .PACK_RZ(PACK_RZ), .A_DSP27(A_DSP27)
+    .PACK_RZ(PACK_RZ), .A_DSP27(A_DSP27), .PHI_LOGIC(PHI_LOGIC)
 ) core_inst (
     .clk(clk), .rst(dp_rst), .alg(alg), .k_active(k_active), .g_shift(g_shift), .a_shift(a_shift),
     .km_shift(km_shift),

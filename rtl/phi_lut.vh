@@ -4,9 +4,7 @@ localparam integer PHI_SIZE = 512;
 localparam integer PHI_BW = 16;
 localparam integer PHI_AW = 9;
 
-(* rom_style = "block" *)
-reg [PHI_BW-1:0] phi_mem [0:PHI_SIZE-1];
-
+// phi_mem [0:PHI_SIZE-1], PHI_BW bits a word: declared by the including module
 initial begin
     phi_mem[0] = 16'd52289;
     phi_mem[1] = 16'd52276;

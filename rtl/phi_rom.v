@@ -9,8 +9,9 @@
  * moves to data_x; held otherwise. One block RAM (RAMB18, 512 x 16 in true
  * dual-port mode, its output register in use: DOA_REG / DOB_REG, ECP5's
  * OUTREG) serves two look-ups per point; CalProb shares each ROM between two
- * of its 3 * K_MAX look-ups. Without the output register a block RAM's
- * clock-to-out alone takes most of a 4 ns cycle.
+ * of its look-ups that are in block RAM (its PHI_LOGIC parameter: the others
+ * read rtl/phi_rom_lut.v, the same table in logic). Without the output register
+ * a block RAM's clock-to-out alone takes most of a 4 ns cycle.
  * The contents, PHI_SIZE, PHI_BW and PHI_AW come from rtl/phi_lut.vh, which
  * `game spec --phi-vh` generates from pymodel/core/spec.json; the port widths are
  * parameters so that instantiating modules can declare them, and must equal
@@ -30,6 +31,9 @@ module phi_rom #
     output reg  [DATA_WIDTH-1:0]  data_a,
     output reg  [DATA_WIDTH-1:0]  data_b
 );
+
+(* rom_style = "block" *)
+reg [DATA_WIDTH-1:0] phi_mem [0:(1 << ADDR_WIDTH)-1];
 
 `include "phi_lut.vh"
 

@@ -8,7 +8,7 @@ import random
 import cocotb
 import numpy as np
 from cocotb.clock import Clock
-from cocotb.triggers import ClockCycles, RisingEdge
+from cocotb.triggers import ClockCycles, FallingEdge, ReadOnly, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
 
 
@@ -281,3 +281,65 @@ async def check_reset_mid_stream(tb, fill: int) -> None:
         assert bytes((await tb.sink.recv()).tdata) == f
     await ClockCycles(tb.dut.clk, 5)
     assert tb.sink.empty()
+
+
+# ------------------------------------------------------------------ the phi ROMs (phi_rom, phi_rom_lut)
+class RomTB(TB):
+    """A phi ROM: no reset and no streams, the base gives the clock and the seed. ``ports`` lists
+    (address, data) signal names: rtl/phi_rom.v has a and b, rtl/phi_rom_lut.v one."""
+
+    def __init__(self, dut, ports):
+        from pymodel.core import spec
+
+        super().__init__(dut, sources=(), sinks=())
+        self.ports = ports
+        self.size = 1 << int(dut.ADDR_WIDTH.value)
+        self.lut = [int(v) for v in spec.phi_lut()]
+        dut.en.value = 0
+        for addr, _ in ports:
+            getattr(dut, addr).value = 0
+
+    async def cycle(self, addrs, en: bool) -> tuple[int | None, ...]:
+        """Drive the addresses between edges, return the outputs after the next rising edge (None
+        for an output register not yet loaded: X in the first cycles)."""
+        await FallingEdge(self.dut.clk)
+        for (addr, _), a in zip(self.ports, addrs, strict=True):
+            getattr(self.dut, addr).value = a
+        self.dut.en.value = int(en)
+        await RisingEdge(self.dut.clk)
+        await ReadOnly()
+        return tuple(int(v) if v.is_resolvable else None
+                     for v in (getattr(self.dut, data).value for _, data in self.ports))
+
+
+async def check_rom_every_entry(tb: RomTB) -> None:
+    """Every entry on every port, one read per clock, two enabled edges of latency: port a counts up,
+    port b (if any) down."""
+    assert tb.size == len(tb.lut)
+    n = len(tb.ports)
+    for i in range(tb.size + 1):
+        addrs = (i % tb.size, tb.size - 1 - i % tb.size)[:n]
+        got = await tb.cycle(addrs, True)
+        if i >= 1:  # the word addressed one edge earlier
+            want = (tb.lut[i - 1], tb.lut[tb.size - i])[:n]
+            assert got == want, f"entry {i - 1}: {got}"
+    assert tb.lut[-1] == 0  # the entry CalProb clamps larger indices to
+
+
+async def check_rom_enable_holds(tb: RomTB, rng: random.Random) -> None:
+    """With en low every register holds; random addresses and enables against a two-deep model."""
+    n = len(tb.ports)
+    first, second = (3, 200)[:n], (7, 9)[:n]
+    await tb.cycle(first, True)
+    read = tuple(tb.lut[a] for a in first)  # in the first register
+    held = await tb.cycle(second, True)
+    assert held == read
+    read = tuple(tb.lut[a] for a in second)
+    for _ in range(20):  # en low: new addresses, old data in both registers
+        assert await tb.cycle([rng.randrange(tb.size) for _ in range(n)], False) == held
+    for _ in range(500):
+        addrs, en = [rng.randrange(tb.size) for _ in range(n)], rng.random() < 0.7
+        got = await tb.cycle(addrs, en)
+        if en:
+            held, read = read, tuple(tb.lut[a] for a in addrs)
+        assert got == held, f"addresses {addrs} en={en}: {got}"

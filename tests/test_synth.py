@@ -1,5 +1,6 @@
-"""make synth's Yosys flow on a small core: it completes, finds no latch, maps every phi look-up to
-block RAM (two per RAMB18, the sharing of rtl/calprob.v) and reads the hierarchy's totals."""
+"""make synth's Yosys flow on a small core: it completes, finds no latch, maps the phi look-ups as
+rtl/calprob.v's PHI_LOGIC says (the first 3 - PHI_LOGIC of a PE to block RAM, two per RAMB18, the
+others to a table in logic with no memory cell) and reads the hierarchy's totals."""
 
 from __future__ import annotations
 
@@ -9,9 +10,14 @@ import shutil
 
 import pytest
 
+from pymodel.core import spec
 from pymodel.hw import synth
 
 pytestmark = pytest.mark.skipif(shutil.which("yosys") is None, reason="yosys is installed by make setup")
+
+
+# PHI_LOGIC's default in rtl/calprob.v, kmem_core.v and kmem_top.v (the run below reads the RTL's)
+PHI_LOGIC = 1
 
 
 @pytest.mark.parametrize("k_max", [3])
@@ -19,15 +25,24 @@ def test_core_synthesis(tmp_path, k_max):
     assert synth.main(["--top", "kmem_core", "--k", str(k_max), "--out-dir", str(tmp_path)]) == 0
     st = json.loads((tmp_path / f"kmem_core-exp5-k{k_max}" / "synth.json").read_text())
     cells = st["cells"]
-    # 3 look-ups per PE, two per dual-port ROM; the core has no other memory large enough for a BRAM
-    assert cells.get("RAMB18E2", 0) == math.ceil(3 * k_max / 2)
+    # 3 - PHI_LOGIC look-ups per PE in block RAM, two per dual-port ROM; the core has no other memory
+    # large enough for a BRAM
+    block, logic = (3 - PHI_LOGIC) * k_max, PHI_LOGIC * k_max
+    assert cells.get("RAMB18E2", 0) == math.ceil(block / 2)
     assert cells.get("RAMB36E2", 0) == 0
     # the per-PE products stay in DSPs at any K (a multiplier lost to a typo would show here)
     assert st["DSP"] >= 10 * k_max
     assert st["LUT"] > 0 and st["FF"] > 0 and st["ltp"] > 0
     # the per-module split adds up to the totals, with one ROM per two look-ups
     mods = {r["module"]: r for r in st["modules"]}
-    assert mods["phi_rom"]["instances"] == math.ceil(3 * k_max / 2)
+    assert mods["phi_rom"]["instances"] == math.ceil(block / 2)
+    # the table in logic: its address and output registers, and LUTs (the 512 x 16 table folds to about
+    # 80 with MUXF7/8/9; 16 unfolded 512-to-1 multiplexers would be over 2,000), no RAM, no DSP
+    lut_rom = mods["phi_rom_lut"]
+    assert lut_rom["instances"] == logic
+    pr = spec.preset("exp5")
+    assert lut_rom["FF"] == (pr.lut_size - 1).bit_length() + pr.bw_phi and 0 < lut_rom["LUT"] < 300
+    assert lut_rom["DSP"] == lut_rom["RAMB18"] == lut_rom["RAMB36"] == 0
     assert mods["calprob_pe"]["instances"] == k_max == mods["collect_stat_acc"]["instances"]
     for key in ("LUT", "FF", "DSP"):
         assert sum(r["instances"] * r[key] for r in st["modules"]) == st[key], key

@@ -349,9 +349,11 @@ def phi_lut_hex(name: str | None = None) -> str:
 
 
 def phi_lut_verilog(name: str | None = None) -> str:
-    """rtl/phi_lut.vh: the phi table as a ROM image, to `include in the body of rtl/phi_rom.v.
+    """rtl/phi_lut.vh: the phi table as a ROM image, to `include in the body of rtl/phi_rom.v and
+    rtl/phi_rom_lut.v after their declaration of the array ``phi_mem`` (whose attribute asks for
+    block RAM or for logic).
 
-    It declares PHI_SIZE, PHI_BW, PHI_AW and the array ``phi_mem`` with every entry initialised.
+    It declares PHI_SIZE, PHI_BW and PHI_AW and initialises every entry of ``phi_mem``.
     The RTL clamps an index beyond the table to its last entry, so that entry must read 0, as the
     model's indices >= size do (checked here)."""
     p = preset(name)
@@ -366,9 +368,7 @@ def phi_lut_verilog(name: str | None = None) -> str:
            f"localparam integer PHI_BW = {p.bw_phi};",
            f"localparam integer PHI_AW = {iw};",
            "",
-           '(* rom_style = "block" *)',
-           "reg [PHI_BW-1:0] phi_mem [0:PHI_SIZE-1];",
-           "",
+           "// phi_mem [0:PHI_SIZE-1], PHI_BW bits a word: declared by the including module",
            "initial begin"]
     for i, v in enumerate(lut):
         out.append(f"    phi_mem[{i}] = {p.bw_phi}'d{int(v)};")

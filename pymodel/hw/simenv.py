@@ -160,7 +160,7 @@ if __name__ == "__main__":
 # ------------------------------------------------------------------ cocotb runs
 SIMS = ("icarus", "verilator")
 # the Verilog modules under each top that the testbenches, the co-simulation and make synth build
-_CALPROB = ["calprob", "calprob_pe", "phi_rom", "rnd_shift"]
+_CALPROB = ["calprob", "calprob_pe", "phi_rom", "phi_rom_lut", "rnd_shift"]
 _COLLECT = ["collect_stat", "collect_stat_acc"]
 _CORE = ["kmem_core", *_CALPROB, "allocate_resp", "recip_unit", *_COLLECT, "axis_fifo"]
 RTL_MODULES = {

@@ -56,9 +56,11 @@ def xilinx_steps(top: str, share: bool = False, flatten: bool = False, lut_mul: 
 
 
 def script(preset: str, k_max: int, top: str = "kmem_top", share: bool = False, flatten: bool = False,
-           lut_mul: int | None = None) -> str:
+           lut_mul: int | None = None, phi_logic: int | None = None) -> str:
     srcs = " ".join(str(RTL / f"{m}.v") for m in SOURCES[top])
     params = spec.rtl_parameters(top, preset, k_max)
+    if phi_logic is not None:  # the RTL's default otherwise
+        params["PHI_LOGIC"] = phi_logic
     # Yosys 0.23's chparam cannot parse a negative value; the only negative one (SH_U = -4, a left
     # shift, Exp3 and Exp5) is the RTL default, so it is left to the default
     if params.get("SH_U", 0) < 0:
@@ -159,14 +161,21 @@ def main(argv=None) -> int:
     ap.add_argument("--lut-mul", type=int, default=0, metavar="W",
                     help="build every product with an operand of at most W bits from LUTs, not a DSP48E2 "
                          "(8: CollectStat's; 9: also the PE's |d| products; 0: none, the default)")
+    ap.add_argument("--phi-logic", type=int, choices=range(4), metavar="N",
+                    help="CalProb's phi look-ups a PE reads from the table in logic instead of block RAM, 0..3 "
+                         "(PHI_LOGIC, rtl/calprob.v; the RTL's default, 1, if not given)")
     ap.add_argument("--out-dir", default="out/synth")
     a = ap.parse_args(argv)
     if a.lut_mul < 0:
         ap.error("--lut-mul must be >= 0")
+    if a.phi_logic is not None and "calprob" not in SOURCES[a.top]:
+        ap.error(f"--phi-logic: {a.top} has no CalProb")
     out = Path(a.out_dir) / (f"{a.top}-{a.preset}-k{a.k}{'-flat' if a.flatten else ''}"
-                             + (f"-lutmul{a.lut_mul}" if a.lut_mul else ""))
+                             + (f"-lutmul{a.lut_mul}" if a.lut_mul else "")
+                             + (f"-philogic{a.phi_logic}" if a.phi_logic is not None else ""))
     out.mkdir(parents=True, exist_ok=True)
-    (out / "synth.ys").write_text(script(a.preset, a.k, a.top, a.share, a.flatten, a.lut_mul or None))
+    (out / "synth.ys").write_text(script(a.preset, a.k, a.top, a.share, a.flatten, a.lut_mul or None,
+                                         a.phi_logic))
     t0 = time.perf_counter()
     r = subprocess.run(["yosys", "-q", "-l", "yosys.log", "synth.ys"], cwd=out)
     wall = time.perf_counter() - t0
@@ -184,7 +193,8 @@ def main(argv=None) -> int:
     st["ltp"], st["ltp_module"] = max(paths) if paths else (None, None)
     st["wall_s"] = round(wall, 1)
     mode = ("flattened" if a.flatten else "hierarchical") + (
-        f"; products with an operand of <= {a.lut_mul} bits in LUTs" if a.lut_mul else "")
+        f"; products with an operand of <= {a.lut_mul} bits in LUTs" if a.lut_mul else "") + (
+        f"; PHI_LOGIC = {a.phi_logic}" if a.phi_logic is not None else "")
     print(f"Yosys synth_xilinx -family xcup, {a.top} ({mode}), {a.preset}, K_MAX = {a.k} ({wall:.0f} s)")
     print("| resource | used | ZCU102 | share | paper (GAME, K=128) |")
     print("|---|---:|---:|---:|---:|")
@@ -200,7 +210,7 @@ def main(argv=None) -> int:
             print(f"| {r['module']} | {r['instances']} | {r['LUT']} | {r['FF']} | {r['DSP']} | {r['SRL']} | "
                   f"{r['RAMB18']} | {r['RAMB36']} |")
     write_json(out / "synth.json", {"top": a.top, "preset": a.preset, "k_max": a.k, "share": a.share,
-                                    "flatten": a.flatten, "lut_mul": a.lut_mul, **st})
+                                    "flatten": a.flatten, "lut_mul": a.lut_mul, "phi_logic": a.phi_logic, **st})
     return 0
 
 

@@ -130,6 +130,10 @@ ECP5_UNPACKED = ("collect_stat", "kmem_core", "kmem_top")
 # the same for CalProb's A Phi (A_DSP27 = 0: A's two 16-bit halves times Phi, two 16 x 16 products):
 # with 1, A's high 26 bits times Phi is one DSP48E2 but two MULT18X18Ds and an adder on ECP5
 ECP5_A_HALVES = ("calprob_pe", "calprob", "kmem_core", "kmem_top")
+# and CalProb's phi look-ups all in block RAM (PHI_LOGIC = 0): the table in logic is a 9-input function
+# per bit, one slice on UltraScale+ (LUT6 and MUXF7/F8/F9) but a tree of LUT4s several slices deep on
+# ECP5, a path the target does not have; the logic levels (UltraScale+) keep the RTL's default, 1
+ECP5_PHI_BLOCK = ("calprob", "kmem_core", "kmem_top")
 
 
 def module_params(top: str, preset: str, k_max: int) -> dict:
@@ -704,6 +708,9 @@ def main(argv=None) -> int:
     ap.add_argument("--ecp5-a-dsp27", action="store_true",
                     help="ECP5: place CalProb's designs with the RTL's A Phi for 27 x 18 multipliers (A_DSP27 = 1) "
                          "instead of 0 (an experiment, as --ecp5-pack-rz)")
+    ap.add_argument("--ecp5-phi-logic", action="store_true",
+                    help="ECP5: place CalProb's designs with the RTL's phi look-ups in logic (PHI_LOGIC as the RTL "
+                         "says) instead of all in block RAM (an experiment, as --ecp5-pack-rz)")
     ap.add_argument("--no-levels", action="store_true")
     ap.add_argument("--no-pnr", action="store_true", help="the logic levels only (no ECP5 place-and-route)")
     ap.add_argument("--designs", help="place only these designs (comma-separated module names; the "
@@ -755,6 +762,8 @@ def main(argv=None) -> int:
             params["PACK_RZ"] = 0
         if top in ECP5_A_HALVES and not a.ecp5_a_dsp27:
             params["A_DSP27"] = 0
+        if top in ECP5_PHI_BLOCK and not a.ecp5_phi_logic:
+            params["PHI_LOGIC"] = 0
         seeds = a.seeds if top in (REFERENCE[0], MULT_REFERENCE, "kmem_core", "kmem_top") and not a.quick else 1
         r = ecp5(out / f"ecp5-{top}", top, params, seeds, pack_mult=not a.no_pack_mult, pin_site=a.pin_site,
                  freq=a.freq, pack_mult_output=a.pack_mult_output, nextpnr_args=tuple(a.nextpnr_arg))

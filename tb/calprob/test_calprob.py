@@ -129,8 +129,12 @@ async def run_test_throughput_and_latency(dut):
 
 # A Phi is A's high 26 bits times Phi in one multiplier plus its low 6 bits times Phi from LUTs
 # (A_DSP27 = 1, the default); "exp5-4-a_dsp270" is A's two halves in two multipliers, as on 18 x 18
-# multipliers (ECP5)
-CASES = [("exp5", 4, {}), ("exp2", 2, {}), ("exp4", 3, {}), ("exp3", 1, {}), ("exp5", 4, {"A_DSP27": 0})]
+# multipliers (ECP5). Each PE's third phi look-up reads the table in logic and its first two share a
+# block RAM (PHI_LOGIC = 1, the default); the phi_logic cases map the look-ups the other three ways:
+# all in block RAM, pairs across PEs and the last ROM's second port unused (0, K_MAX = 3), one a PE
+# in block RAM, pairs across PEs (2), none (3)
+CASES = [("exp5", 4, {}), ("exp2", 2, {}), ("exp4", 3, {}), ("exp3", 1, {}), ("exp5", 4, {"A_DSP27": 0}),
+         ("exp5", 3, {"PHI_LOGIC": 0}), ("exp5", 3, {"PHI_LOGIC": 2}), ("exp5", 2, {"PHI_LOGIC": 3})]
 
 
 @pytest.mark.parametrize("preset,k_max,params", CASES,
