@@ -102,3 +102,18 @@ def test_module_labels_name_parameterised_copies_by_module_and_parameters():
     rows = {r["module"]: r for r in synth.parse_modules(st)}
     assert rows["axis_pingpong (DATA_WIDTH=64)"]["instances"] == 2
     assert rows["axis_pingpong (DATA_WIDTH=64)"]["FF"] == 2
+
+
+def test_phi_logic_reaches_the_script_and_only_tops_with_calprob():
+    """--phi-logic N sets CalProb's PHI_LOGIC through chparam (the RTL's default when not given) and is
+    refused for a top without CalProb; the ECP5 placements' block-RAM override names only such tops."""
+    from pymodel.hw import timing
+    from pymodel.hw.simenv import RTL_MODULES
+
+    assert "-set PHI_LOGIC 0 " in synth.script("exp5", 4, "kmem_core", phi_logic=0)
+    assert "PHI_LOGIC" not in synth.script("exp5", 4, "kmem_core")
+    with pytest.raises(SystemExit):
+        synth.main(["--top", "collect_stat", "--k", "1", "--phi-logic", "1"])
+    with pytest.raises(SystemExit):
+        synth.main(["--top", "kmem_core", "--k", "1", "--phi-logic", "4"])
+    assert all("calprob" in RTL_MODULES[top] for top in timing.ECP5_PHI_BLOCK)
