@@ -52,6 +52,19 @@ def _memory(k: int) -> dict:
     return out
 
 
+def python_share(hw_passes_s: float, cycles: int, idle_rate: float) -> tuple[float, str]:
+    """Python's share of the frame's hardware time: that time less the simulator's alone (the frame's
+    cycles at the rate the simulator ran with Python idle), and its text for the report. The two are
+    separate timings: when the second exceeds the first, the share is below what this machine's noise
+    resolves, and the text says so instead of printing a negative time."""
+    share = hw_passes_s - cycles / idle_rate
+    if share >= 0:
+        return share, f"Python PS during passes {share:.1f} s"
+    return share, (f"Python PS during passes not resolved (the idle run simulated {idle_rate / 1e3:.1f}K "
+                   f"cycles/s, the frame {cycles / hw_passes_s / 1e3:.1f}K: their difference, {share:.1f} s, "
+                   "is noise)")
+
+
 def _cosim(pts, k, km, em, repeats, rows) -> dict:
     from . import cosim
 
@@ -71,12 +84,7 @@ def _cosim(pts, k, km, em, repeats, rows) -> dict:
     idle_rate = w["idle_sim_cycles"] / w["idle_sim_s"]
     sim_only = cycles / idle_rate
     frame_rate = cycles / w["hw_passes"]
-    # Python's share is the frame's hardware time less the simulator's alone, two separate timings:
-    # when the second exceeds the first, the share is below what this machine's noise resolves
-    py_share = w["hw_passes"] - sim_only
-    py_text = (f"Python PS during passes {py_share:.1f} s" if py_share >= 0 else
-               f"Python PS during passes not resolved (the idle run simulated {idle_rate / 1e3:.1f}K cycles/s, "
-               f"the frame {frame_rate / 1e3:.1f}K: their difference, {py_share:.1f} s, is noise)")
+    py_share, py_text = python_share(w["hw_passes"], cycles, idle_rate)
     out = {"median_frame_s": med, "runs_s": walls, "first_build_and_warmup_s": build_s, "cycles_total": cycles,
            "split_s": {"hardware_passes": w["hw_passes"], "of_which_simulator_alone": sim_only,
                        "of_which_python_ps_and_registers": py_share,
