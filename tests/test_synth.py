@@ -11,13 +11,14 @@ import shutil
 import pytest
 
 from pymodel.core import spec
-from pymodel.hw import synth
+from pymodel.hw import regsgen, synth
+from pymodel.hw.simenv import RTL
 
 pytestmark = pytest.mark.skipif(shutil.which("yosys") is None, reason="yosys is installed by make setup")
 
 
-# PHI_LOGIC's default in rtl/calprob.v, kmem_core.v and kmem_top.v (the run below reads the RTL's)
-PHI_LOGIC = 1
+# PHI_LOGIC's default in the core's header, which the run below synthesises
+PHI_LOGIC = int({p.name: p.value for p in regsgen.top_interface(RTL / "kmem_core.v", "kmem_core")[0]}["PHI_LOGIC"])
 
 
 @pytest.mark.parametrize("k_max", [3])

@@ -62,15 +62,16 @@ _PARAM = re.compile(r"^\s*parameter\s+(\w+)\s*=\s*([^,]+?)\s*,?\s*$")
 _PORT = re.compile(r"^\s*(input|output)\s+wire\s+(?:\[([^:\]]+):([^\]]+)\]\s+)?(\w+)\s*,?\s*$")
 
 
-def top_interface(path: Path = TOP_V) -> tuple[list[Param], list[Port]]:
-    """Parameters (with the comment lines above them) and ports of kmem_top's ANSI header.
+def top_interface(path: Path = TOP_V, module: str = "kmem_top") -> tuple[list[Param], list[Port]]:
+    """Parameters (with the comment lines above them) and ports of a module's ANSI header, kmem_top's
+    by default.
 
     The header's style is this project's (one parameter or port per line, `wire` on every port): a
     line of the header that is neither, a comment nor blank is an error, so a new style is noticed."""
     text = path.read_text()
-    m = re.search(r"^module\s+kmem_top\s*#\s*\((.*?)^\)\s*\((.*?)^\);", text, re.S | re.M)
+    m = re.search(rf"^module\s+{module}\s*#\s*\((.*?)^\)\s*\((.*?)^\);", text, re.S | re.M)
     if not m:
-        raise ValueError(f"{path}: no `module kmem_top #( ... ) ( ... );` header")
+        raise ValueError(f"{path}: no `module {module} #( ... ) ( ... );` header")
     params, ports, note = [], [], []
     for line in m.group(1).splitlines():
         s = line.strip()
