@@ -4,7 +4,10 @@ pymodel.apps, pymodel.hw); what is printed or written goes through pymodel.outpu
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
+import signal
 import sys
 from pathlib import Path
 
@@ -26,8 +29,18 @@ def _int_at_least(lo: int):
     return parse
 
 
-_count = _int_at_least(0)  # iteration counts: 0 skips a phase
+_count = _int_at_least(0)  # seeds, M of --cold-every
 _positive_int = _int_at_least(1)  # point counts, K, trials, jobs, repeats
+
+
+def _iters(s: str) -> int:
+    """An iteration count: 0 skips a phase; at most mapping.MAX_ITERS."""
+    from .mapping import MAX_ITERS
+
+    v = _count(s)
+    if v > MAX_ITERS:
+        raise argparse.ArgumentTypeError(f"must be <= {MAX_ITERS}: {v}")
+    return v
 
 
 def _positive_float(s: str) -> float:
@@ -56,6 +69,27 @@ def _int_list(s: str) -> list[int]:
         raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {s!r}") from None
 
 
+def _k_value(s: str) -> int:
+    """A component count K: 1..spec.k_max() (the IP's K_MAX, 128)."""
+    v = _positive_int(s)
+    if v > spec.k_max():
+        raise argparse.ArgumentTypeError(f"must be in 1..{spec.k_max()}: {v}")
+    return v
+
+
+def _k_list(s: str) -> list[int]:
+    return [_k_value(x) for x in s.split(",")]
+
+
+def _fixed_preset(name: str | None, what: str) -> str:
+    """A fixed-point preset's name for ``what`` (InputError for the float preset or an unknown one)."""
+    pr = spec.preset(name)
+    if pr.is_float:
+        raise InputError(f"{what}: preset {pr.name} is the float reference; choose a fixed-point preset "
+                         f"({', '.join(spec.fixed_preset_names())})")
+    return pr.name
+
+
 def _shared_data(what: str, rel: str, needs: str) -> Path:
     root = paths.shared_data_dir()
     if root is None or not (root / rel / needs).exists():
@@ -64,27 +98,66 @@ def _shared_data(what: str, rel: str, needs: str) -> Path:
 
 
 # ------------------------------------------------------------------ commands
+def _refuse_unused(args, rules) -> None:
+    """One rule for options: an option given where it does not apply is a one-line error (exit 2),
+    never silently ignored. ``rules``: (flag, given, applies, where it applies) per option."""
+    for flag, given, applies, where in rules:
+        if given and not applies:
+            raise InputError(f"{flag} applies to {where} only")
+
+
+def _rtl_option_rules(args) -> list:
+    rtl = args.backend == "rtl"
+    return [("--sim", args.sim is not None, rtl, "--backend rtl"),
+            ("--k-max", args.k_max is not None, rtl, "--backend rtl"),
+            ("--clock-mhz", args.clock_mhz is not None, rtl, "--backend rtl (the frame rate from its cycles)"),
+            ("--preset", args.preset is not None, args.backend != "float" or args.preset == "exp1",
+             "--backend fixed and rtl (float is Exp1)")]
+
+
+def _rtl_defaults(args) -> None:
+    args.sim = args.sim or "verilator"
+    args.clock_mhz = 250.0 if args.clock_mhz is None else args.clock_mhz
+
+
 def cmd_fit(args) -> int:
     from tqdm import tqdm
 
     from . import api, mapping
     from .core import converge
 
+    png = bool(args.input) and Path(args.input).suffix.lower() == ".png"
+    cloud_file = bool(args.input) and not png
+    xyz = cloud_file and Path(args.input).suffix.lower() in (".xyz", ".xyzn", ".xyzrgb", ".pts")
+    _refuse_unused(args, _rtl_option_rules(args) + [
+        ("--camera", args.camera is not None, png, "a depth image input (.png)"),
+        ("--max-depth", args.max_depth is not None, png or bool(args.scene), "depth images (.png, depth scenes)"),
+        ("--drop-invalid", args.drop_invalid, cloud_file, "point-cloud files"),
+        ("--skip-bad-rows", args.skip_bad_rows, xyz, "XYZ/PTS files"),
+        ("--mesh-sigma", args.mesh_sigma is not None, bool(args.mesh), "--mesh"),
+        ("--seed", args.seed is not None, bool(args.scene) or args.init == "random",
+         "synthetic scenes and --init random"),
+    ])
+    _rtl_defaults(args)
+    args.seed = 0 if args.seed is None else args.seed
+    args.mesh_sigma = 2.0 if args.mesh_sigma is None else args.mesh_sigma
     if args.mesh:
         from .apps import mesh
 
         mesh.check_mesh_path(args.mesh)
-    outputs.preflight(args.out, args.report, args.plot, args.mesh)
+    outputs.preflight(args.out, args.report, args.plot, args.mesh, inputs=[args.input, args.camera])
     pts = mapping.load_points(args.input, args.scene, args.n, args.seed, args.camera, args.drop_invalid,
                               args.max_depth, args.skip_bad_rows)
     tol = converge.DEFAULT_TOL if args.tol == -1.0 else args.tol
+    kw = dict(backend=args.backend, preset=args.preset, km_iters=args.km_iters, em_iters=args.em_iters, tol=tol,
+              init=args.init, seed=args.seed, var_floor=args.var_floor, sim=args.sim, k_max=args.k_max,
+              clock_mhz=args.clock_mhz)
+    mapping.FitSettings(k=args.k, **kw).validate(pts.shape[0], cli=True)  # the flags' names in any message
     bar = tqdm(total=args.km_iters + args.em_iters, desc=f"{args.backend} K={args.k} N={pts.shape[0]}", unit="pass",
                disable=args.quiet or None)
     source = f"scene:{args.scene}" if args.scene else str(args.input)
     try:
-        m = api.fit(pts, args.k, backend=args.backend, preset=args.preset, km_iters=args.km_iters,
-                    em_iters=args.em_iters, tol=tol, init=args.init, seed=args.seed, var_floor=args.var_floor,
-                    sim=args.sim, k_max=args.k_max, clock_mhz=args.clock_mhz, progress=bar.update, source=source)
+        m = api.fit(pts, args.k, **kw, progress=bar.update, source=source)
     except RuntimeError as exc:  # the co-simulation failed or a pass differs from the model
         bar.close()
         outputs.note(str(exc))
@@ -110,7 +183,7 @@ def cmd_view(args) -> int:
     mesh.up_vector(args.up)
     if args.png or not mesh.has_display():
         png = Path(args.png) if args.png else Path(args.map).with_suffix(".png")
-        outputs.preflight(png)
+        outputs.preflight(png, inputs=[args.map, args.points])
         w, h = args.size
         with io.Outputs([png]) as out:
             out.file(png, lambda tmp: mesh.render_png(tmp, p, pts, args.sigma, (w, h), up=args.up))
@@ -127,6 +200,10 @@ def cmd_stream(args) -> int:
     from . import mapping
     from .apps import io, scenes, stream
 
+    _refuse_unused(args, _rtl_option_rules(args) + [
+        ("--rtl-frames", args.rtl_frames is not None, args.backend == "rtl", "--backend rtl")])
+    _rtl_defaults(args)
+    frames = []
     if args.scene:
         if args.max_depth is not None or args.camera:
             raise InputError("--max-depth and --camera apply to depth sequences, not to --scene")
@@ -147,7 +224,13 @@ def cmd_stream(args) -> int:
     report_path = args.report or out_dir / "stream.json"
     plot_path = args.plot or out_dir / "stream.png"
     maps = [out_dir / f"{st}.gmm" for st in stems]
-    outputs.preflight(report_path, plot_path, *maps, dirs=[out_dir])
+    if args.depth and Path(args.depth).is_dir():  # a folder's every .png is a frame: never write one there
+        for out in (report_path, plot_path, *maps):
+            if Path(out).suffix.lower() == ".png" and Path(os.path.realpath(out)).parent == Path(
+                    os.path.realpath(args.depth)):
+                raise InputError(f"{out}: inside the sequence folder {args.depth}, where the next run would read "
+                                 "it as a depth frame; write it elsewhere (--plot or --out-dir)")
+    outputs.preflight(report_path, plot_path, *maps, dirs=[out_dir], inputs=[args.depth, args.camera, *frames])
     s = stream.StreamSettings(k=args.k, n=args.n, backend=args.backend, preset=args.preset, tol=args.tol,
                               km_iters=args.km_iters, em_iters=args.em_iters, cold_every=args.cold_every,
                               max_depth=args.max_depth, sim=args.sim, k_max=args.k_max, rtl_frames=args.rtl_frames,
@@ -176,6 +259,7 @@ def cmd_fps(args) -> int:
     from .apps import scenes
     from .hw import cosim
 
+    _fixed_preset(args.preset, "game fps")
     outputs.preflight(args.out)
     if args.stream:
         args.ks = args.ks or [128]
@@ -238,6 +322,8 @@ def cmd_spec(args) -> int:
         else:
             sys.stdout.write(regsgen.c_header() if args.regs_h else regsgen.ipxact())
         return 0
+    if args.verilog:
+        _fixed_preset(args.verilog, "game spec --verilog")
     text = (spec.verilog_header(args.verilog) if args.verilog else spec.phi_lut_hex(args.phi_hex) if args.phi_hex
             else spec.phi_lut_verilog() if args.phi_vh else regmap.verilog_header() if args.regs_vh
             else regmap.markdown() + "\n" if args.regs_md
@@ -250,8 +336,12 @@ def cmd_spec(args) -> int:
 def cmd_calibrate(args) -> int:
     from .apps import calibrate, scenes
 
+    if args.preset:
+        _fixed_preset(args.preset, "game calibrate")
     outputs.preflight(args.out)
     pts = scenes.load_scene(args.scene, n_target=args.n, seed=args.seed, max_depth=args.max_depth)
+    if args.k > pts.shape[0]:
+        raise InputError(f"--k {args.k} exceeds the scene's {pts.shape[0]} points")
     kind = next((k for k in ("rules", "grid", "floor", "rstd", "far", "stop") if getattr(args, k)), "g_frac")
     rows = []
     default = ["exp1", "exp5"] if kind == "stop" else spec.fixed_preset_names()
@@ -264,12 +354,17 @@ def cmd_calibrate(args) -> int:
 
 
 def cmd_register(args) -> int:
+    import numpy as np
+
     from .apps import register
 
-    outputs.preflight(args.out)
+    outputs.preflight(args.out, inputs=[args.source, args.target, args.init])
     src, tgt = register.Mixture.from_file(args.source), register.Mixture.from_file(args.target)
     r = register.register(src, tgt, init=register.read_transform(args.init) if args.init else None,
                           isoplanar=not args.no_isoplanar)
+    if not (np.all(np.isfinite(r.T)) and np.isfinite(r.score)):
+        raise InputError(f"{args.source} onto {args.target}: the registration diverged (a non-finite transform or "
+                         "score; maps of extreme scale?); nothing written")
     outputs.print_transform(r.T, r.score, r.iterations, r.success)
     if args.out:
         outputs.write_text(args.out, outputs.transform_text(r.T))
@@ -317,6 +412,8 @@ def cmd_navigate(args) -> int:
 def cmd_bench(args) -> int:
     from .hw.bench import run_bench
 
+    if args.k > args.n:
+        raise InputError(f"--k {args.k} exceeds --n {args.n}")
     outputs.preflight(args.out)
     report = run_bench(args.n, args.k, args.km_iters, args.em_iters, args.repeats, cosim=not args.no_cosim)
     outputs.write_json(args.out, report)
@@ -328,8 +425,8 @@ def cmd_bench(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     # options several subcommands share, declared once
     sched = _Parser(add_help=False)
-    sched.add_argument("--km-iters", type=_count, default=10, help="K-means passes (default 10)")
-    sched.add_argument("--em-iters", type=_count, default=25, help="EM passes (default 25)")
+    sched.add_argument("--km-iters", type=_iters, default=10, help="K-means passes (default 10)")
+    sched.add_argument("--em-iters", type=_iters, default=25, help="EM passes (default 25)")
     seed = _Parser(add_help=False)
     seed.add_argument("--seed", type=_count, default=0, help="seed of synthetic scenes and random choices")
     quick = _Parser(add_help=False)
@@ -339,20 +436,23 @@ def build_parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="game", description="GAME: GMM mapping engine (models, PS, tools)")
     sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
 
-    f = sub.add_parser("fit", parents=[sched, seed], help="build a GMM map from a point cloud or a named scene")
+    f = sub.add_parser("fit", parents=[sched], help="build a GMM map from a point cloud or a named scene")
+    f.add_argument("--seed", type=_count, default=None,
+                   help="seed of synthetic scenes and of --init random (default 0)")
     src = f.add_mutually_exclusive_group(required=True)
     src.add_argument("input", nargs="?", help="point cloud (.ply .pcd .xyz .pts) or TUM depth .png")
     src.add_argument("--scene", help="named scene: room, blobs, bunny, tum-fr3, pcl-office")
-    f.add_argument("--k", type=_positive_int, required=True, help="number of components (1..128)")
+    f.add_argument("--k", type=_k_value, required=True, help="number of components (1..128)")
     f.add_argument("--n", type=_positive_int, default=None,
                    help="voxel-filter to about N points (within 10 %%; a smaller cloud is used as it is)")
     f.add_argument("--backend", choices=["float", "fixed", "rtl"], default="fixed",
                    help="float reference, bit-exact model, or the RTL in co-simulation")
-    f.add_argument("--sim", choices=["verilator", "icarus"], default="verilator", help="simulator (--backend rtl)")
+    f.add_argument("--sim", choices=["verilator", "icarus"], default=None,
+                   help="simulator (--backend rtl; default verilator)")
     f.add_argument("--k-max", type=_positive_int, default=None,
                    help="K_MAX of the RTL build (--backend rtl; default 128 on Verilator, next power of 2 on Icarus)")
-    f.add_argument("--clock-mhz", type=_positive_float, default=250.0,
-                   help="clock for the fps estimate (--backend rtl)")
+    f.add_argument("--clock-mhz", type=_positive_float, default=None,
+                   help="clock for the fps estimate (--backend rtl; default 250)")
     f.add_argument("--preset", default=None, help="fixed-point preset exp2..exp6 (default exp5)")
     f.add_argument("--tol", type=_positive_float, nargs="?", const=-1.0, default=None,
                    help="stop early: K-means and EM when a pass's parameter change is below TOL, K-means also "
@@ -375,8 +475,9 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--report", help="JSON report")
     f.add_argument("--plot", help="PNG plot")
     f.add_argument("--mesh", metavar="PLY", help="the components as ellipsoid meshes, coloured by weight (PLY)")
-    f.add_argument("--mesh-sigma", type=_positive_float, default=2.0, metavar="S",
-                   help="ellipsoid semi-axes in standard deviations (default 2: 74 %% of a component's mass)")
+    f.add_argument("--mesh-sigma", type=_positive_float, default=None, metavar="S",
+                   help="with --mesh: ellipsoid semi-axes in standard deviations (default 2: 74 %% of a "
+                        "component's mass)")
     f.add_argument("--quiet", action="store_true")
     f.set_defaults(func=cmd_fit)
 
@@ -414,7 +515,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                          "studies behind spec.json, on a scene")
     c.add_argument("--scene", default="room")
     c.add_argument("--n", type=_positive_int, default=90_000)
-    c.add_argument("--k", type=_positive_int, default=128)
+    c.add_argument("--k", type=_k_value, default=128)
     c.add_argument("--preset", default=None)
     c.add_argument("--em-iters", type=_count, default=25)
     c.add_argument("--max-depth", type=_positive_float, default=None, help="depth-image scenes: cut at this depth (m)")
@@ -448,7 +549,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="the paper's Table I: registration error per preset on the bunny")
     t.add_argument("--trials", type=_positive_int, default=100)
     t.add_argument("--pair-trials", type=_positive_int, default=10, help="starts for the real scan pair")
-    t.add_argument("--k", type=_positive_int, default=64)
+    t.add_argument("--k", type=_k_value, default=64)
     t.add_argument("--presets", help="comma-separated (default: exp1..exp6)")
     t.add_argument("--jobs", type=_positive_int, default=2, help="worker processes")
     t.set_defaults(func=cmd_table1)
@@ -456,7 +557,7 @@ def build_parser() -> argparse.ArgumentParser:
     o = sub.add_parser("odometry", parents=[sched, seed, quick],
                        help="frame-to-frame D2D odometry on TUM fr3 (the paper's Fig. 4)")
     o.add_argument("--n", type=_positive_int, default=30_000, help="points per frame after voxel filtering")
-    o.add_argument("--k", type=_positive_int, default=128)
+    o.add_argument("--k", type=_k_value, default=128)
     o.add_argument("--frames", type=_positive_int, default=None, help="use only the first FRAMES frames")
     o.add_argument("--max-depth", type=_positive_float, default=None, metavar="M",
                    help="drop pixels farther than M metres in every frame (off unless given)")
@@ -472,7 +573,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--scene", choices=["boxes", "sparse"], default="boxes",
                    help="boxes: four box obstacles; sparse: a box and three sparsely seen 0.2 m posts")
     v.add_argument("--n", type=_positive_int, default=30_000)
-    v.add_argument("--k", type=_positive_int, default=64)
+    v.add_argument("--k", type=_k_value, default=64)
     v.set_defaults(func=cmd_navigate)
 
     m = sub.add_parser("stream", parents=[sched, seed],
@@ -483,7 +584,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="a synthetic sequence instead: the depth camera walking through the room scene")
     m.add_argument("--camera", help="intrinsics file (TUM camera.txt format); needed for a depth sequence")
     m.add_argument("--frames", type=_positive_int, default=None, help="only the first FRAMES frames (room-walk: 16)")
-    m.add_argument("--k", type=_positive_int, required=True, help="number of components (1..128)")
+    m.add_argument("--k", type=_k_value, required=True, help="number of components (1..128)")
     m.add_argument("--n", type=_positive_int, default=None, help="voxel-filter every frame to about N points")
     m.add_argument("--backend", choices=["float", "fixed", "rtl"], default="fixed")
     m.add_argument("--preset", default=None, help="fixed-point preset exp2..exp6 (default exp5)")
@@ -494,11 +595,12 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--cold-every", type=_count, default=0, metavar="M",
                    help="a cold start (K-means, then EM) every M frames (default 0: the first frame only)")
     m.add_argument("--max-depth", type=_positive_float, default=None, metavar="M", help="drop pixels beyond M metres")
-    m.add_argument("--sim", choices=["verilator", "icarus"], default="verilator")
+    m.add_argument("--sim", choices=["verilator", "icarus"], default=None, help="--backend rtl (default verilator)")
     m.add_argument("--k-max", type=_positive_int, default=None, help="K_MAX of the RTL build (--backend rtl)")
     m.add_argument("--rtl-frames", type=_positive_int, default=None,
                    help="--backend rtl: only the first R frames on the RTL, the rest on the bit-exact model")
-    m.add_argument("--clock-mhz", type=_positive_float, default=250.0, help="clock for the fps figures")
+    m.add_argument("--clock-mhz", type=_positive_float, default=None,
+                   help="--backend rtl: clock for the fps figures (default 250)")
     m.add_argument("--compare-cold", action="store_true",
                    help="also map every frame with the full cold schedule (on the model) and report the difference "
                         "in log-likelihood (slow: the evidence behind docs/results.md, not for deployment)")
@@ -512,7 +614,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="Table III: ms per pass and fps from the co-simulation's cycle counts")
     p.add_argument("--scene", default="room")
     p.add_argument("--n", type=_positive_int, default=90_000)
-    p.add_argument("--ks", type=_int_list, default=None, help="K values (default 32,64,128; with --stream 128)")
+    p.add_argument("--ks", type=_k_list, default=None, help="K values (default 32,64,128; with --stream 128)")
     p.add_argument("--preset", default="exp5")
     p.add_argument("--sim", choices=["verilator", "icarus"], default="verilator")
     p.add_argument("--k-max", type=_positive_int, default=None)
@@ -526,7 +628,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("bench", parents=[sched], help="frame time of the models vs scikit-learn (medians, ratios)")
     b.add_argument("--n", type=_positive_int, default=90_000)
-    b.add_argument("--k", type=_positive_int, default=128)
+    b.add_argument("--k", type=_k_value, default=128)
     b.add_argument("--repeats", type=_positive_int, default=3)
     b.add_argument("--no-cosim", action="store_true", help="skip the full-frame co-simulation")
     b.add_argument("--out", default="out/bench.json")
@@ -565,21 +667,56 @@ def _tol_alone(argv: list[str]) -> list[str]:
     return out
 
 
+class _Terminated(BaseException):
+    """SIGTERM or SIGHUP, raised where the program is, so that every ``with Outputs`` and
+    atomic write on the way out removes its temporary files, as Ctrl-C's KeyboardInterrupt does."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_terminated(signum, _frame):
+    raise _Terminated(signum)
+
+
+@contextlib.contextmanager
+def _terminating_signals():
+    """SIGTERM and SIGHUP raise :class:`_Terminated` while the command runs (the previous handlers
+    come back after it: main may be called in a process that has its own)."""
+    sigs = [signal.SIGTERM, signal.SIGHUP]
+    try:
+        old = {s: signal.signal(s, _raise_terminated) for s in sigs}
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Exit status: 0 success; 2 bad input or arguments (one line); 1 an internal error (one line, the
-    traceback with --debug) or a failed co-simulation; 130 on Ctrl-C."""
+    traceback with --debug) or a failed co-simulation; 128 + the signal on Ctrl-C (130), SIGTERM (143)
+    or SIGHUP (129), temporary files removed and previous outputs as they were."""
     try:
         args = build_parser().parse_args(_tol_alone(sys.argv[1:] if argv is None else argv))
     except SystemExit as exc:  # -h (0) or a bad argument (2, one line already printed)
         return int(exc.code or 0)
     try:
-        return args.func(args)
+        with _terminating_signals():
+            return args.func(args)
     except InputError as exc:
         outputs.error(str(exc))
         return 2
     except KeyboardInterrupt:
         outputs.error("interrupted (Ctrl-C); outputs left as they were")
-        return 130
+        return 128 + signal.SIGINT
+    except _Terminated as exc:
+        outputs.error(f"terminated by {signal.Signals(exc.signum).name}; outputs left as they were")
+        return 128 + exc.signum
     except Exception as exc:
         if args.debug:
             raise

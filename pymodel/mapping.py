@@ -17,6 +17,17 @@ from .core import float_ref, spec
 from .core.errors import InputError
 
 BACKENDS = ("float", "fixed", "rtl")
+SIMS = ("verilator", "icarus")
+MAX_ITERS = 10_000  # per phase: the PS's loop bound (a pass at N = 90K is 0.36 ms on the IP, minutes in models)
+
+
+def check_int(v, what: str, lo: int | None = None) -> int:
+    """``v`` as an int: a Python or numpy integer, not a bool or a float (InputError naming ``what``)."""
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+        raise InputError(f"{what} must be an integer, got {v!r} ({type(v).__name__})")
+    if lo is not None and v < lo:
+        raise InputError(f"{what} must be >= {lo}, got {v}")
+    return int(v)
 
 
 N_TOLERANCE = 0.1  # --n: the voxel filter must land within 10 % of the count asked for
@@ -84,37 +95,64 @@ class FitSettings:
     k_max: int | None = None
     clock_mhz: float = 250.0
 
-    def validate(self, n_points: int) -> None:
-        """Raise InputError with a one-line message for anything out of range."""
+    def validate(self, n_points: int, cli: bool = False) -> None:
+        """Raise InputError with a one-line message for anything of the wrong type or out of range.
+        The message names the Python parameter (``k``, ``tol``), or with ``cli`` the flag (``--k``)."""
+        def name(param: str) -> str:
+            return "--" + param.replace("_", "-") if cli else param
+
+        for param in ("k", "km_iters", "em_iters", "seed"):
+            check_int(getattr(self, param), name(param))
+        for param in ("tol", "var_floor", "clock_mhz"):
+            v = getattr(self, param)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating))):
+                raise InputError(f"{name(param)} must be a number, got {v!r}")
+        if self.k_max is not None:
+            check_int(self.k_max, name("k_max"))
         kmax = spec.k_max()
         if self.backend not in BACKENDS:
-            raise InputError(f"backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
+            raise InputError(f"{name('backend')} must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
         if not 1 <= self.k <= kmax:
-            raise InputError(f"K must be in 1..{kmax}, got {self.k}")
+            raise InputError(f"{name('k')} must be in 1..{kmax}, got {self.k}")
         if n_points > spec.n_max():
-            raise InputError(f"N = {n_points} exceeds the supported maximum {spec.n_max()} (use --n to filter)")
+            raise InputError(f"N = {n_points} exceeds the supported maximum {spec.n_max()} (filter with "
+                             f"{name('n')})")
         if self.k > n_points:
             raise InputError(f"K = {self.k} exceeds the number of points N = {n_points}")
-        if self.km_iters < 0 or self.em_iters < 0:
-            raise InputError(f"iteration counts must be >= 0, got --km-iters {self.km_iters} "
-                             f"--em-iters {self.em_iters}")
+        for param in ("km_iters", "em_iters"):
+            if not 0 <= getattr(self, param) <= MAX_ITERS:
+                raise InputError(f"{name(param)} must be in 0..{MAX_ITERS}, got {getattr(self, param)}")
         if self.km_iters + self.em_iters == 0:
-            raise InputError("nothing to do: --km-iters and --em-iters are both 0")
+            raise InputError(f"nothing to do: {name('km_iters')} and {name('em_iters')} are both 0")
+        if self.seed < 0:
+            raise InputError(f"{name('seed')} must be >= 0, got {self.seed}")
+        if self.init not in float_ref.INITS:
+            raise InputError(f"{name('init')} must be one of {', '.join(float_ref.INITS)}, got {self.init!r}")
         if self.tol is not None and not (self.tol > 0 and np.isfinite(self.tol)):
-            raise InputError(f"--tol must be a positive parameter change (docs/numerics.md section 13), got {self.tol}")
+            raise InputError(f"{name('tol')} must be a positive parameter change (docs/numerics.md section 13), "
+                             f"got {self.tol}")
         if not (self.clock_mhz > 0 and np.isfinite(self.clock_mhz)):
-            raise InputError(f"--clock-mhz must be a positive frequency, got {self.clock_mhz}")
+            raise InputError(f"{name('clock_mhz')} must be a positive frequency, got {self.clock_mhz}")
         if self.var_floor is not None:
             if not (self.var_floor > 0 and np.isfinite(self.var_floor)):
-                raise InputError(f"--var-floor must be a positive variance in m^2, got {self.var_floor}")
+                raise InputError(f"{name('var_floor')} must be a positive variance in m^2, got {self.var_floor}")
             if self.backend == "rtl":
-                raise InputError("--var-floor applies to the float and fixed backends (the RTL's PS uses the "
-                                 "grid's floor)")
+                raise InputError(f"{name('var_floor')} applies to the float and fixed backends (the RTL's PS uses "
+                                 "the grid's floor)")
+        if self.sim not in SIMS:
+            raise InputError(f"{name('sim')} must be one of {', '.join(SIMS)}, got {self.sim!r}")
+        if self.preset is not None and not isinstance(self.preset, str):
+            raise InputError(f"{name('preset')} must be a preset name (exp1..exp6), got {self.preset!r}")
         pr = spec.preset(self.preset)
         if self.backend in ("fixed", "rtl") and pr.is_float:
-            raise InputError(f"preset {pr.name} is the float preset; use --backend float")
+            raise InputError(f"preset {pr.name} is the float preset; use {name('backend')} float")
+        if self.backend == "float" and self.preset is not None and not pr.is_float:
+            raise InputError(f"{name('preset')} {pr.name} is a fixed-point preset; it does not apply to "
+                             f"{name('backend')} float")
         if self.backend == "rtl" and self.k_max is not None and not self.k <= self.k_max <= kmax:
-            raise InputError(f"--k-max must be in K..{kmax} (K = {self.k}), got {self.k_max}")
+            raise InputError(f"{name('k_max')} must be in K..{kmax} (K = {self.k}), got {self.k_max}")
+        if self.backend != "rtl" and self.k_max is not None:
+            raise InputError(f"{name('k_max')} applies to {name('backend')} rtl only")
 
     @property
     def preset_name(self) -> str:

@@ -30,9 +30,10 @@ def line(text: str = "") -> None:
 
 
 # ------------------------------------------------------------------ game fit
-def preflight(*paths, dirs=()) -> None:
-    """Refuse now, before the work, any output file or folder that could not be written (InputError)."""
-    io.Outputs(paths)
+def preflight(*paths, dirs=(), inputs=()) -> None:
+    """Refuse now, before the work, any output file or folder that could not be written, and any
+    output that is one of the command's ``inputs`` (InputError)."""
+    io.Outputs(paths, inputs=inputs)
     for d in dirs:
         io.check_dir_target(d)
 

@@ -85,7 +85,7 @@ def test_fit_from_a_file(tmp_path, blobs):
 
 
 def test_bad_input_is_a_clear_error(tmp_path, blobs):
-    with pytest.raises(InputError, match="K must be in"):
+    with pytest.raises(InputError, match="k must be in"):
         api.fit(blobs.points, 0)
     with pytest.raises(InputError, match="NaN or inf"):
         api.fit(np.array([[0.0, 0.0, np.nan]] * 10), 2)

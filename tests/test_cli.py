@@ -120,7 +120,7 @@ def test_console_script_exit_status(tmp_path):
     game = [sys.executable, "-m", "pymodel.cli"]
     r = subprocess.run(game + ["fit", "--scene", "blobs", "--k", "129", "--out", str(tmp_path / "x.gmm")],
                        capture_output=True, text=True)
-    assert r.returncode == 2 and "K must be in 1..128" in r.stderr
+    assert r.returncode == 2 and "argument --k: must be in 1..128" in r.stderr
     r = subprocess.run(game + ["spec", "--verilog", "exp5"], capture_output=True, text=True)
     assert r.returncode == 0 and "localparam integer BW_G = 16;" in r.stdout
 

@@ -1,16 +1,22 @@
-"""Point-cloud files checked before they are trusted.
+"""Point-cloud files checked before they are trusted, then read by name.
 
-open3d reads PLY and PCD well, but it trusts their headers: a binary PLY cut off mid-body comes back
-zero-filled, an ASCII one with fewer rows than its header comes back with uninitialised memory, and
-its XYZ reader skips rows it cannot parse. So every file is checked here first, against its own
-header, and open3d's result is checked after (pymodel.apps.io):
+Every file is checked here first, against its own header, so that a reader never sees a file whose
+body disagrees with it; then the coordinates are read *by property name*, whatever their order,
+scalar type and byte order, by a well-kept library (plyfile for PLY, pypcd4 for PCD, laspy for
+LAS/LAZ), and the count read is checked against the header:
 
 * PLY (ASCII and binary, either byte order): the header's grammar, the vertex element with scalar
-  x, y, z, every property's type, and the body against the header: every element's rows (ASCII) or
-  bytes (binary) present, and for a file whose last element is the vertex list, no more than that.
-* PCD: FIELDS with x, y, z; SIZE, TYPE and COUNT of one entry per field and legal together; WIDTH x
-  HEIGHT = POINTS; DATA ascii, binary or binary_compressed; the body against POINTS (rows, bytes, or
-  the compressed block's sizes).
+  x, y, z, every property's type, no element or property named twice, and the body against the
+  header: every element's rows (ASCII) or bytes (binary) present, and no more than the header
+  declares (an ASCII file with extra rows, a binary one with extra bytes after a fixed-size last
+  element, is refused). Read by plyfile: x, y, z are picked by name from any order, any PLY scalar
+  type, around other properties and elements.
+* PCD: FIELDS with x, y, z (each COUNT 1); SIZE, TYPE and COUNT of one entry per field and legal
+  together; no field named twice (except PCL's '_' padding); WIDTH x HEIGHT = POINTS; DATA ascii,
+  binary or binary_compressed; the body against POINTS (rows and their value counts, bytes, or the
+  compressed block's sizes). Read by pypcd4, by field name, every SIZE/TYPE/COUNT.
+* LAS/LAZ: read by laspy (LAZ through its lazrs backend); coordinates are the stored integers scaled
+  and offset as the header says, in float64; the header's point count must equal the records read.
 * XYZ, XYZN, XYZRGB, PTS: parsed here, every row: a row that is not all numbers, or has fewer than
   the format's columns, is an error naming its line, unless the caller asks to skip bad rows.
 
@@ -102,6 +108,14 @@ def ply_header(data: bytes, what: str) -> tuple[str, list[_Element], int]:
             raise InputError(f"{what}: header line {n}: unknown keyword {tok[0]!r}")
     if fmt is None:
         raise InputError(f"{what}: the PLY header has no format line")
+    names = [e.name for e in elems]
+    if len(set(names)) != len(names):
+        raise InputError(f"{what}: an element is declared twice ({', '.join(names)})")
+    for e in elems:
+        pn = [q[0] for q in e.props]
+        if len(set(pn)) != len(pn):
+            dup = next(n for n in pn if pn.count(n) > 1)
+            raise InputError(f"{what}: element {e.name!r} declares property {dup!r} twice")
     vert = [e for e in elems if e.name == "vertex"]
     if len(vert) != 1:
         raise InputError(f"{what}: expected one 'element vertex', found {len(vert)}")
@@ -116,12 +130,19 @@ def ply_header(data: bytes, what: str) -> tuple[str, list[_Element], int]:
 
 def check_ply(data: bytes, what: str) -> int:
     """Check a PLY file's body against its header; returns the vertex count."""
+    return _ply_layout(data, what)[0]
+
+
+def _ply_layout(data: bytes, what: str) -> tuple[int, str, _Element, bytes | np.ndarray]:
+    """Check a PLY file's body against its header: (vertex count, format, the vertex element, the
+    vertex element's values (ASCII without list properties: (N, properties) float64, as written) or
+    its bytes (its rows or records))."""
     fmt, elems, off = ply_header(data, what)
     body = data[off:]
-    nvert = next(e.count for e in elems if e.name == "vertex")
+    vert = next(e for e in elems if e.name == "vertex")
     if fmt == "ascii":
         rows = body.split(b"\n")
-        i = 0
+        i, vrows, vals = 0, [], []
         for e in elems:
             for r in range(e.count):
                 while i < len(rows) and not rows[i].strip():
@@ -133,18 +154,26 @@ def check_ply(data: bytes, what: str) -> int:
                 if e.fixed and len(tok) != len(e.props):
                     raise InputError(f"{what}: {e.name} row {r + 1}: expected {len(e.props)} values, "
                                      f"got {len(tok)}")
-                if e.name == "vertex":
+                if e is vert:
                     try:
-                        [float(t) for t in tok]
+                        vals.append([float(t) for t in tok])
                     except ValueError:
                         raise InputError(f"{what}: vertex row {r + 1} is not numbers: "
                                          f"{rows[i][:60].decode(errors='replace')!r}") from None
+                    vrows.append(rows[i])
                 i += 1
-        return nvert
+        extra = sum(1 for row in rows[i:] if row.strip())
+        if extra:
+            raise InputError(f"{what}: the body has {extra} row(s) more than the header declares "
+                             f"({', '.join(f'{e.count} {e.name}' for e in elems)})")
+        if vert.fixed:  # ASCII values as written, in float64 (not rounded to the declared type)
+            return vert.count, fmt, vert, np.asarray(vals, np.float64).reshape(vert.count, len(vert.props))
+        return vert.count, fmt, vert, b"\n".join(vrows) + b"\n"
     # binary: walk the elements up to the vertex list; the rest only where it is fixed-size
     end = "<" if fmt == "binary_little_endian" else ">"
-    pos = 0
-    for idx, e in enumerate(elems):
+    pos, span = 0, None
+    for e in elems:
+        before = pos
         if e.fixed:
             need = e.count * e.row_bytes
             if pos + need > len(body):
@@ -152,16 +181,41 @@ def check_ply(data: bytes, what: str) -> int:
                 raise InputError(f"{what}: the header says {e.count} {e.name} records ({need} bytes), the body "
                                  f"holds {have} (truncated?)")
             pos += need
+        elif span is None:
+            pos = _walk_list_element(body, pos, e, end, what)
         else:
-            if e.name == "vertex" or any(x.name == "vertex" for x in elems[idx + 1:]):
-                pos = _walk_list_element(body, pos, e, end, what)
-            else:
-                return nvert  # a face list after the vertices: open3d reads only the vertices
-    if len(body) - pos > 0 and elems[-1].name == "vertex":
-        extra = (len(body) - pos) // max(elems[-1].row_bytes, 1)
-        if extra:
-            raise InputError(f"{what}: the header says {nvert} vertices, the body holds {nvert + extra} or more")
-    return nvert
+            return vert.count, fmt, vert, body[span[0]:span[1]]  # a face list after the vertices: not needed
+        if e is vert:
+            span = (before, pos)
+    if elems[-1].fixed and (len(body) - pos) // max(elems[-1].row_bytes, 1):
+        raise InputError(f"{what}: the body holds {len(body) - pos} bytes more than the header declares "
+                         f"({', '.join(f'{e.count} {e.name}' for e in elems)})")
+    return vert.count, fmt, vert, body[span[0]:span[1]]
+
+
+def read_ply(data: bytes, what: str) -> np.ndarray:
+    """A PLY file's vertices, (N, 3) float64, x, y, z by name (checked first: :func:`check_ply`).
+    ASCII values are taken as written (the checked rows, in float64, as open3d reads them); binary
+    vertices are read by plyfile from a file of the vertex element alone (the checked bytes), so
+    other elements cost nothing and cannot shift the vertices."""
+    import io
+
+    from plyfile import PlyData, PlyParseError
+
+    nvert, fmt, vert, vbytes = _ply_layout(data, what)
+    if isinstance(vbytes, np.ndarray):
+        names = [q[0] for q in vert.props]
+        return vbytes[:, [names.index(a) for a in "xyz"]].copy()
+    props = "".join(f"property list {c} {t} {n}\n" if c else f"property {t} {n}\n" for n, t, c in vert.props)
+    head = f"ply\nformat {fmt} 1.0\nelement vertex {nvert}\n{props}end_header\n".encode()
+    try:
+        v = PlyData.read(io.BytesIO(head + vbytes), mmap=False)["vertex"]
+        pts = np.column_stack([np.asarray(v[a], dtype=np.float64) for a in "xyz"]) if nvert else np.zeros((0, 3))
+    except (PlyParseError, ValueError, IndexError, KeyError) as exc:
+        raise InputError(f"{what}: the vertex data cannot be read ({str(exc).splitlines()[0][:80]})") from None
+    if pts.shape != (nvert, 3):
+        raise InputError(f"{what}: the header declares {nvert} vertices, {pts.shape[0]} were read")
+    return pts
 
 
 def _walk_list_element(body: bytes, pos: int, e: _Element, end: str, what: str) -> int:
@@ -185,6 +239,12 @@ PCD_SIZES = {"F": (4, 8), "I": (1, 2, 4, 8), "U": (1, 2, 4, 8)}
 
 def check_pcd(data: bytes, what: str) -> int:
     """Check a PCD file's header and body; returns POINTS."""
+    return _pcd_layout(data, what)["points"]
+
+
+def _pcd_layout(data: bytes, what: str) -> dict:
+    """Check a PCD file's header and body: the header's values (fields, sizes, types, counts, width,
+    height, points, kind), the body and, for ASCII, its rows as float64 (points, values)."""
     lines, off = _split_header(data, b"DATA", what)
     hdr: dict[str, list[str]] = {}
     for n, line in enumerate(lines, start=1):
@@ -206,6 +266,10 @@ def check_pcd(data: bytes, what: str) -> int:
     for axis in "xyz":
         if axis not in fields:
             raise InputError(f"{what}: FIELDS has no {axis!r}")
+    named = [f for f in fields if f != "_"]  # '_' is PCL's padding field, legal any number of times
+    if len(set(named)) != len(named):
+        dup = next(f for f in named if named.count(f) > 1)
+        raise InputError(f"{what}: FIELDS names {dup!r} twice")
     try:
         sizes, counts = [int(s) for s in hdr["SIZE"]], [int(c) for c in count]
         width, height = int(hdr["WIDTH"][0]), int(hdr["HEIGHT"][0])
@@ -215,6 +279,10 @@ def check_pcd(data: bytes, what: str) -> int:
     for f, t, s, c in zip(fields, hdr["TYPE"], sizes, counts, strict=True):
         if t not in PCD_SIZES or s not in PCD_SIZES[t] or c < 1:
             raise InputError(f"{what}: field {f!r}: TYPE {t} SIZE {s} COUNT {c} is not a legal combination")
+    for axis in "xyz":
+        if counts[fields.index(axis)] != 1:
+            raise InputError(f"{what}: field {axis!r} has COUNT {counts[fields.index(axis)]}; a coordinate is "
+                             "one value")
     if width < 0 or height < 0 or points < 0 or width * height != points:
         raise InputError(f"{what}: WIDTH x HEIGHT = {width} x {height} does not equal POINTS = {points}")
     kind = hdr["DATA"][0] if hdr["DATA"] else ""
@@ -225,12 +293,13 @@ def check_pcd(data: bytes, what: str) -> int:
         if len(rows) != points:
             raise InputError(f"{what}: POINTS says {points}, the body has {len(rows)} rows")
         ncol = sum(counts)
+        values = np.empty((points, ncol))
         for i, r in enumerate(rows, start=1):
             tok = r.split()
             if len(tok) != ncol:
                 raise InputError(f"{what}: point row {i}: expected {ncol} values, got {len(tok)}")
             try:
-                [float(t) for t in tok]
+                values[i - 1] = [float(t) for t in tok]
             except ValueError:
                 raise InputError(f"{what}: point row {i} is not numbers: {r[:60].decode(errors='replace')!r}") \
                     from None
@@ -249,7 +318,63 @@ def check_pcd(data: bytes, what: str) -> int:
                              " (truncated?)")
     else:
         raise InputError(f"{what}: DATA must be ascii, binary or binary_compressed, got {kind!r}")
-    return points
+    return dict(points=points, fields=fields, sizes=sizes, types=hdr["TYPE"], counts=counts, width=width,
+                height=height, kind=kind, body=body, values=values if kind == "ascii" else None)
+
+
+def read_pcd(data: bytes, what: str) -> np.ndarray:
+    """A PCD file's points, (N, 3) float64, x, y, z by field name (checked first: :func:`check_pcd`).
+    ASCII rows are the checked values; binary and binary_compressed bodies are read by pypcd4 under
+    a header rebuilt from the checked one, so it sees exactly what was checked."""
+    import io
+
+    lay = _pcd_layout(data, what)
+    n, fields, counts = lay["points"], lay["fields"], lay["counts"]
+    if lay["kind"] == "ascii":
+        col = np.cumsum([0, *counts])
+        return np.column_stack([lay["values"][:, col[fields.index(a)]] for a in "xyz"]) if n else np.zeros((0, 3))
+    from pypcd4 import PointCloud
+
+    head = (f"VERSION 0.7\nFIELDS {' '.join(fields)}\nSIZE {' '.join(map(str, lay['sizes']))}\n"
+            f"TYPE {' '.join(lay['types'])}\nCOUNT {' '.join(map(str, counts))}\nWIDTH {lay['width']}\n"
+            f"HEIGHT {lay['height']}\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA {lay['kind']}\n").encode()
+    try:
+        pc = PointCloud.from_fileobj(io.BytesIO(head + lay["body"]))
+        with np.errstate(invalid="ignore"):  # a NaN, as organized clouds hold, is checked by the caller
+            pts = np.column_stack([np.asarray(pc.pc_data[a], np.float64) for a in "xyz"]) if n else np.zeros((0, 3))
+    except Exception as exc:  # pypcd4 raises ValueError, RuntimeError (LZF) or pydantic's errors
+        raise InputError(f"{what}: the point data cannot be read ({type(exc).__name__}: "
+                         f"{str(exc).splitlines()[0][:80] if str(exc) else ''})") from None
+    if pts.shape != (n, 3):
+        raise InputError(f"{what}: POINTS says {n}, {pts.shape[0]} were read")
+    return pts
+
+
+# ------------------------------------------------------------------ LAS/LAZ
+LAS_EXTS = (".las", ".laz")
+
+
+def read_las(data: bytes, what: str) -> np.ndarray:
+    """A LAS or LAZ file's points, (N, 3) float64 metres (or the file's unit): the stored integers
+    times the header's scale plus its offset, computed in float64 by laspy. The header's point count
+    must equal the records read (a truncated file is refused, not read short)."""
+    import io
+
+    import laspy
+
+    if not data.startswith(b"LASF"):
+        raise InputError(f"{what}: not a LAS/LAZ file (it does not start with 'LASF')")
+    try:
+        las = laspy.read(io.BytesIO(data))
+        n_hdr = int(las.header.point_count)
+        pts = np.column_stack([np.asarray(las.x, np.float64), np.asarray(las.y, np.float64),
+                               np.asarray(las.z, np.float64)])
+    except Exception as exc:  # laspy's LaspyException, lazrs' errors, numpy's on a short buffer
+        raise InputError(f"{what}: cannot read the LAS/LAZ data ({type(exc).__name__}: "
+                         f"{str(exc).splitlines()[0][:80] if str(exc) else 'truncated?'})") from None
+    if pts.shape[0] != n_hdr:
+        raise InputError(f"{what}: the header declares {n_hdr} points, the file holds {pts.shape[0]} (truncated?)")
+    return pts
 
 
 # ------------------------------------------------------------------ XYZ family

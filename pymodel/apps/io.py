@@ -51,6 +51,9 @@ def quiet_native():
             os.close(fd)
 
 
+CLOUD_EXTS = (".ply", ".pcd", *cloudfiles.LAS_EXTS, *cloudfiles.XYZ_COLUMNS)
+
+
 def check_points(pts: np.ndarray, what: str = "point cloud") -> np.ndarray:
     a = np.asarray(pts, dtype=np.float64)
     if a.ndim != 2 or a.shape[1] != 3:
@@ -64,8 +67,10 @@ def check_points(pts: np.ndarray, what: str = "point cloud") -> np.ndarray:
 
 
 def load_cloud(path: str | os.PathLike, drop_invalid: bool = False, skip_bad_rows: bool = False) -> np.ndarray:
-    """PLY, PCD (through open3d, the file checked against its header first) or XYZ/XYZN/XYZRGB/PTS
-    (every row parsed; a bad row is an error naming its line unless ``skip_bad_rows``).
+    """A point-cloud file as (N, 3) float64: PLY and PCD (checked against their headers, then x, y, z
+    read by name, any order, type and byte order: pymodel.apps.cloudfiles), LAS/LAZ (scaled and
+    offset as the header says), or XYZ/XYZN/XYZRGB/PTS (every row parsed; a bad row is an error
+    naming its line unless ``skip_bad_rows``).
 
     Non-finite points are an error unless ``drop_invalid`` (organized depth-camera
     clouds mark missing pixels with NaN; dropping them is then the intent).
@@ -74,24 +79,20 @@ def load_cloud(path: str | os.PathLike, drop_invalid: bool = False, skip_bad_row
     if not p.is_file():
         raise InputError(f"{p}: no such file" if not p.exists() else f"{p}: not a regular file")
     ext = p.suffix.lower()
-    if ext not in (".ply", ".pcd", *cloudfiles.XYZ_COLUMNS):
-        raise InputError(f"{p}: unsupported point-cloud format {ext!r} (use .ply, .pcd, .xyz, .pts)")
+    if ext not in CLOUD_EXTS:
+        raise InputError(f"{p}: unsupported point-cloud format {ext!r} (use {', '.join(CLOUD_EXTS)})")
     try:
         data = p.read_bytes()
     except OSError as exc:
         raise InputError(f"{p}: cannot read: {exc.strerror}") from None
     if ext in cloudfiles.XYZ_COLUMNS:
         pts, _skipped = cloudfiles.read_xyz(data, ext, str(p), skip_bad_rows)
+    elif ext == ".ply":
+        pts = cloudfiles.read_ply(data, str(p))
+    elif ext == ".pcd":
+        pts = cloudfiles.read_pcd(data, str(p))
     else:
-        expect = cloudfiles.check_ply(data, str(p)) if ext == ".ply" else cloudfiles.check_pcd(data, str(p))
-        o3d = _o3d()
-        with quiet_native():
-            pc = o3d.io.read_point_cloud(str(p), format="ply" if ext == ".ply" else "pcd",
-                                         remove_nan_points=False, remove_infinite_points=False)
-        pts = np.asarray(pc.points)
-        if pts.shape[0] != expect:
-            raise InputError(f"{p}: the header declares {expect} points, open3d read {pts.shape[0]} "
-                             "(an unsupported variant of the format?)")
+        pts = cloudfiles.read_las(data, str(p))
     if pts.shape[0] == 0:
         raise InputError(f"{p}: no points (N = 0)")
     if drop_invalid:
@@ -119,8 +120,8 @@ def depth_to_cloud(depth_png: str | os.PathLike, fx: float, fy: float, cx: float
     with quiet_native():
         img = o3d.io.read_image(str(p))
     arr = np.asarray(img)
-    if arr.size == 0:
-        raise InputError(f"{p}: not a readable depth image")
+    if arr.size == 0 or arr.ndim not in (2, 3) or arr.dtype == object:  # open3d's empty image: a 0-d object array
+        raise InputError(f"{p}: not a readable depth image (a corrupt or truncated PNG?)")
     if arr.ndim != 2:
         raise InputError(f"{p}: expected a single-channel depth image, got {arr.shape[2]} channels")
     if arr.dtype != np.uint16:
@@ -211,14 +212,44 @@ def voxel_downsample_to(pts: np.ndarray, n_target: int, tol: float = 0.02) -> np
 
 
 # ------------------------------------------------------------------ .gmm
+WEIGHT_SUM_TOL = 1e-6  # |sum of weights - 1| a .gmm may have: 9 digits a weight, K <= 128 rows, with room
+
+
+def check_gmm(w: np.ndarray, mu: np.ndarray, cov: np.ndarray, what: str) -> None:
+    """A map that `load` accepts and `save` writes: K >= 1 components, finite means, covariances
+    symmetric positive definite ((K, 3, 3), or (K, 3) variances > 0), weights >= 0 summing to 1
+    within WEIGHT_SUM_TOL. Raises InputError naming ``what``."""
+    w, mu, cov = np.asarray(w, np.float64), np.asarray(mu, np.float64), np.asarray(cov, np.float64)
+    k = w.shape[0] if w.ndim == 1 else 0
+    if k < 1 or mu.shape != (k, 3) or cov.shape not in ((k, 3), (k, 3, 3)):
+        raise InputError(f"{what}: expected K >= 1 components with weights (K,), means (K, 3) and covariances; got "
+                         f"{w.shape}, {mu.shape}, {cov.shape}")
+    if not (np.isfinite(w).all() and np.isfinite(mu).all() and np.isfinite(cov).all()):
+        raise InputError(f"{what}: NaN or inf in the map")
+    if cov.ndim == 3:
+        if not np.allclose(cov, cov.transpose(0, 2, 1), rtol=1e-6, atol=1e-12):
+            raise InputError(f"{what}: a covariance is not symmetric")
+        bad = (np.linalg.eigvalsh(cov) <= 0).any(axis=1)
+    else:
+        bad = (cov <= 0).any(axis=1)
+    if bad.any():
+        i = int(np.nonzero(bad)[0][0])
+        raise InputError(f"{what}: the covariance of component {i} (row {i + 1}) is not positive definite")
+    if np.any(w < 0):
+        raise InputError(f"{what}: a weight is negative (component {int(np.argmin(w))})")
+    if abs(w.sum() - 1.0) > WEIGHT_SUM_TOL:
+        raise InputError(f"{what}: the weights sum to {w.sum():.9g}, not 1 (within {WEIGHT_SUM_TOL:g})")
+
+
 def gmm_text(p: Params) -> str:
-    """gira3d-style CSV: one row per component: mean (3), covariance (9, row-major), weight."""
+    """gira3d-style CSV: one row per component: mean (3), covariance (9, row-major), weight.
+    A map that :func:`read_gmm_full` would refuse is refused here (InputError): save never writes
+    a file that load does not take back."""
+    check_gmm(p.pi, p.mu, p.var, "the map to save")
     k = p.k
     cov = np.zeros((k, 9))
     cov[:, 0], cov[:, 4], cov[:, 8] = p.var[:, 0], p.var[:, 1], p.var[:, 2]
     rows = np.hstack([p.mu, cov, p.pi[:, None]])
-    if not np.isfinite(rows).all():
-        raise ValueError("the map has non-finite parameters")  # an internal error: UpdateParam never makes them
     return "\n".join(",".join(f"{v:.9g}" for v in row) for row in rows) + "\n"
 
 
@@ -235,20 +266,14 @@ def read_gmm_full(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np.n
         raise InputError(f"{p}: no such file")
     try:
         rows = np.loadtxt(p, delimiter=",", ndmin=2)
+    except UnicodeDecodeError:
+        raise InputError(f"{p}: not a .gmm file (not text)") from None
     except ValueError as exc:
         raise InputError(f"{p}: not a .gmm file ({exc})") from None
     if rows.ndim != 2 or rows.shape[0] == 0 or rows.shape[1] != 13:
         raise InputError(f"{p}: expected rows of 13 values (mean 3, covariance 9, weight), got {rows.shape}")
-    if not np.all(np.isfinite(rows)):
-        raise InputError(f"{p}: NaN or inf in the map")
     cov = rows[:, 3:12].reshape(-1, 3, 3)
-    if not np.allclose(cov, cov.transpose(0, 2, 1), rtol=1e-6, atol=1e-12):
-        raise InputError(f"{p}: a covariance is not symmetric")
-    if np.any(np.linalg.eigvalsh(cov) <= 0):
-        bad = int(np.nonzero((np.linalg.eigvalsh(cov) <= 0).any(axis=1))[0][0])
-        raise InputError(f"{p}: the covariance of component {bad} (row {bad + 1}) is not positive definite")
-    if np.any(rows[:, 12] < 0) or rows[:, 12].sum() <= 0:
-        raise InputError(f"{p}: weights must be >= 0 and not all 0")
+    check_gmm(rows[:, 12], rows[:, :3], cov, str(p))
     return rows[:, 12].copy(), rows[:, :3].copy(), cov
 
 
@@ -299,19 +324,39 @@ def write_json(path: str | os.PathLike, obj) -> None:
     atomic_write(path, json_text(obj))
 
 
+def _same_file(a: Path, b: Path) -> bool:
+    """Whether two paths name one file: the same real path (symlinks followed), or the same inode."""
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one of them does not exist (yet)
+        return False
+
+
+def check_not_input(target: str | os.PathLike, inputs=()) -> None:
+    """Refuse an output that is one of the command's inputs (the same file by real path or inode,
+    whatever the spelling or the symlinks), so that no command ever overwrites what it reads."""
+    t = Path(target)
+    for src in inputs:
+        if src and _same_file(t, Path(src)):
+            raise InputError(f"{t}: is an input of this command ({src}); refusing to overwrite it")
+
+
 def check_target(path: str | os.PathLike) -> Path:
     """Refuse, before any work, an output that could not be written: an existing directory, an
     existing read-only file, a folder that cannot be created or written (probed with a temporary
-    file). Returns the path."""
+    file). A symlink is checked, and later written, at its target. Returns the path."""
     p = Path(path)
     if p.is_dir():
         raise InputError(f"{p}: is a directory; give a file name")
-    if p.exists():
-        if not p.is_file():
+    real = Path(os.path.realpath(p))
+    if real.exists():
+        if not real.is_file():
             raise InputError(f"{p}: exists and is not a regular file")
-        if not os.stat(p).st_mode & 0o222 or not os.access(p, os.W_OK):
+        if not os.stat(real).st_mode & 0o222 or not os.access(real, os.W_OK):
             raise InputError(f"{p}: is read-only; refusing to replace it")
-    parent = p.parent
+    parent = real.parent
     while not parent.exists():
         parent = parent.parent
     if not parent.is_dir():
@@ -334,29 +379,51 @@ def check_dir_target(path: str | os.PathLike) -> Path:
     return p
 
 
+@contextlib.contextmanager
+def signals_held():
+    """Hold SIGINT, SIGTERM and SIGHUP (delivered when the block ends): the renames that publish a
+    batch of outputs are not cut in half by a signal."""
+    import signal
+
+    sigs = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+    try:
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
+    except (AttributeError, ValueError, OSError):  # no such call here, or not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
 class Outputs:
     """Several output files written all-or-nothing: each is staged as a temporary file beside its
-    target, and only when every one has been staged are they renamed into place; a failure
-    (or Ctrl-C) before that removes the temporaries and leaves every previous output untouched.
+    target, and only when every one has been staged are they renamed into place; a failure, Ctrl-C,
+    SIGTERM or SIGHUP before that removes the temporaries and leaves every previous output untouched.
 
-    Use as ``with Outputs([a, b]) as out: out.text(a, ...); out.file(b, writer)``; targets are
-    checked (:func:`check_target`) on construction, i.e. before the work that produces them.
+    Use as ``with Outputs([a, b], inputs=[src]) as out: out.text(a, ...); out.file(b, writer)``;
+    targets are checked (:func:`check_target`, and against ``inputs``: :func:`check_not_input`) on
+    construction, i.e. before the work that produces them. An output given through a symlink is
+    written to the link's target; the link stays.
     """
 
-    def __init__(self, targets):
+    def __init__(self, targets, inputs=()):
         self.targets = [Path(t) for t in targets if t]
         seen = set()
         for t in self.targets:
-            key = os.path.abspath(t)
+            key = os.path.realpath(t)
             if key in seen:
                 raise InputError(f"{t}: given as two outputs")
             seen.add(key)
             check_target(t)
+            check_not_input(t, inputs)
         self.staged: list[tuple[Path, Path]] = []
 
     def _tmp(self, target: Path) -> Path:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=target.suffix)
+        real = Path(os.path.realpath(target))
+        real.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=real.parent, prefix=f".{real.name}.", suffix=real.suffix)
         os.close(fd)
         self.staged.append((Path(tmp), target))
         return Path(tmp)
@@ -374,8 +441,9 @@ class Outputs:
         os.umask(umask)
         for tmp, _target in self.staged:
             os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
-        for tmp, target in self.staged:
-            os.replace(tmp, target)
+        with signals_held():
+            for tmp, target in self.staged:
+                os.replace(tmp, os.path.realpath(target))
         done = [str(t) for _, t in self.staged]
         self.staged = []
         return done
@@ -395,7 +463,8 @@ class Outputs:
 
 
 def atomic_write(path: str | os.PathLike, text: str | bytes) -> None:
-    p = Path(path)
+    """One file written to a temporary beside it and renamed (through a symlink: to its target)."""
+    p = Path(os.path.realpath(path))
     p.parent.mkdir(parents=True, exist_ok=True)
     mode = "wb" if isinstance(text, bytes) else "w"
     fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.")
@@ -405,7 +474,8 @@ def atomic_write(path: str | os.PathLike, text: str | bytes) -> None:
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
-        os.replace(tmp, p)
+        with signals_held():
+            os.replace(tmp, p)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

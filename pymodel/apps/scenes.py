@@ -129,7 +129,8 @@ def blobs(k: int = 4, n: int = 4000, seed: int = 0, spread: float = 2.0, shuffle
           equal: bool = False) -> Blobs:
     """k axis-aligned Gaussian blobs with known weights, means and variances (metres).
 
-    Centres are at least 12 of the largest sigma apart (rejection sampling), so the
+    Centres are at least 12 of the largest sigma apart (rejection sampling in +-spread, the box
+    widened by a quarter whenever a blob finds no room, so every seed and k gives a scene), so the
     blobs are well separated. ``shuffle=False`` keeps the points grouped by blob (and with
     ``equal=True`` every blob has n // k points), so that equal-interval sampling of the
     initial means takes one point from each blob.
@@ -137,13 +138,17 @@ def blobs(k: int = 4, n: int = 4000, seed: int = 0, spread: float = 2.0, shuffle
     rng = np.random.default_rng(seed)
     sig = rng.uniform(0.05, 0.2, size=(k, 3))
     mu = np.zeros((k, 3))
+    box = spread
     for i in range(k):
-        for _ in range(10_000):
-            c = rng.uniform(-spread, spread, size=3)
-            if i == 0 or np.min(np.linalg.norm(mu[:i] - c, axis=1)) > 12 * 0.2:
-                break
-        else:  # pragma: no cover - only for absurd k / spread
-            raise ValueError(f"cannot place {k} separated blobs in +-{spread} m")
+        while True:  # a blob that finds no room in 10,000 tries widens the box by a quarter for it and the rest
+            for _ in range(10_000):
+                c = rng.uniform(-box, box, size=3)
+                if i == 0 or np.min(np.linalg.norm(mu[:i] - c, axis=1)) > 12 * 0.2:
+                    break
+            else:
+                box *= 1.25
+                continue
+            break
         mu[i] = c
     if equal:
         counts = np.full(k, n // k)

@@ -2,6 +2,12 @@
 
 Vectorised in chunks of points: memory is O(chunk * K), never O(N * K).
 Units are the caller's (metres for clouds); nothing here is quantised.
+
+Far from the origin: every moment, variance and log-likelihood is computed about a centre near the
+points, in float64 (a fit about the cloud's centre, :func:`centre`; each chunk's densities about the
+chunk's), so a cloud at a survey offset (UTM: 5e5 m) with millimetre structure fits and scores as
+it does at the origin. Expanded about the origin, (x - mu)^2 / var and tau / eta - mu^2 would
+cancel 1e11 against 1e11 and keep no digit of a 1e-5 m^2 variance.
 """
 
 from __future__ import annotations
@@ -63,13 +69,24 @@ def _chunks(n: int, chunk: int):
         yield s, min(n, s + chunk)
 
 
+def centre(x: np.ndarray) -> np.ndarray:
+    """A point near a cloud's points, (3,): the middle of its bounding box. Moments are taken about
+    it (module docstring); any such point would do, this one makes |x - c| smallest in the worst case."""
+    x = np.asarray(x, np.float64)
+    return 0.5 * (x.min(axis=0) + x.max(axis=0)) if x.shape[0] else np.zeros(3)
+
+
 def log_weighted_densities(x: np.ndarray, p: Params) -> np.ndarray:
     """log(pi_k N(x | mu_k, diag var_k)) for a chunk: (C, K). Empty components give -inf."""
     with np.errstate(divide="ignore"):
         logpi = np.log(p.pi)
     prec = 1.0 / p.var
-    # sum_d (x_d - mu_d)^2 / var_d, expanded to keep it a matmul
-    maha = (x * x) @ prec.T - 2.0 * x @ (p.mu * prec).T + np.sum(p.mu * p.mu * prec, axis=1)
+    # sum_d (x_d - mu_d)^2 / var_d, expanded to keep it a matmul, about the chunk's centre so that the
+    # three terms stay near the size of the cloud, not of its distance from the origin
+    c = centre(x)
+    x = x - c
+    mu = p.mu - c
+    maha = (x * x) @ prec.T - 2.0 * x @ (mu * prec).T + np.sum(mu * mu * prec, axis=1)
     lognorm = -0.5 * (3 * LOG_2PI + np.sum(np.log(p.var), axis=1))
     return logpi + lognorm - 0.5 * maha
 
@@ -171,9 +188,16 @@ def fit(
     ``init``/``seed``: see :func:`initial_params`. ``floor``: a variance floor (scalar or per axis,
     m^2) above ``reg``, e.g. a fixed-point grid's resolution (pymodel.core.fixed.yardstick_floor_m).
     ``start``: begin from these parameters (a warm start, e.g. the previous frame's map) instead of
-    ``init``; components with weight 0 in it stay empty."""
-    x = np.asarray(points, np.float64)
-    p = initial_params(x, k, init, seed, km_iters) if start is None else start.copy()
+    ``init``; components with weight 0 in it stay empty.
+    The passes run about the cloud's :func:`centre` (every statistic, variance and log-likelihood);
+    the means are returned in the caller's coordinates."""
+    c = centre(points)
+    x = np.asarray(points, np.float64) - c
+    if start is None:
+        p = initial_params(x, k, init, seed, km_iters)
+    else:
+        p = start.copy()
+        p.mu = p.mu - c
     res = FitResult(params=p)
     sched = Schedule(km_iters, em_iters, tol)
     for alg in sched:
@@ -187,6 +211,8 @@ def fit(
         res.record(alg, loglik(x, p, chunk) if track_ll else float("nan"), empty, 0, progress, sched.change)
         if alg == "km" and np.array_equal(p.mu, prev.mu):
             sched.repeated()
+    p = p.copy()
+    p.mu = p.mu + c
     res.params = p
     res.stop = sched.summary()
     return res

@@ -261,7 +261,10 @@ def preset_variant(name: str, f_rstd: int) -> Preset:
     """A preset with another RStd fraction, everything that depends on it re-derived and checked:
     for the design study of ``game calibrate --rstd`` only (the RTL is built from spec.json's)."""
     name = name.lower()
-    return _derive(name, raw()["presets"][name], f_rstd=f_rstd)
+    try:
+        return _derive(name, raw()["presets"][name], f_rstd=f_rstd)
+    except ValueError as exc:  # a fraction whose derived formats do not fit: the user's value
+        raise InputError(f"f_rstd {f_rstd} for {name}: {exc}") from None
 
 
 @lru_cache(maxsize=None)
