@@ -21,11 +21,12 @@ JOBS ?= 2
 # Simulator environment exported by the helper (only once the venv exists).
 SIMENV = $(shell $(VPY) -m pymodel.hw.simenv --shell)
 
-.PHONY: help setup system-packages test sim lint run run-model regression fps synth timing bench clean distclean spec-check formal coverage
+.PHONY: help setup system-packages test fuzz sim lint run run-model regression fps synth timing bench clean distclean spec-check formal coverage
 
 help:
 	@echo "make setup   - install system packages (apt-get), the venv and pinned Python packages"
 	@echo "make test    - the CI suite (pytest, parallel); under 20 min on 2 cores"
+	@echo "make fuzz    - the point-cloud reader tests with many generated and mutated files (hypothesis)"
 	@echo "make lint    - verilator --lint-only -Wall over rtl/*.v, ruff over Python"
 	@echo "make sim MODULE=m SIM=icarus|verilator - one module's cocotb testbench (tb/m)"
 	@echo "make run     - main job: GMM map of the default room scene (N~90K, K=128, 10 Km + 25 EM) on the RTL (Verilator)"
@@ -65,6 +66,10 @@ $(STAMP): pyproject.toml
 # ---------------------------------------------------------------- checks
 test: setup
 	$(SIMENV) $(VPY) -m pytest -n $(JOBS)
+
+# The reader tests with many generated files (make test runs a bounded number: hypothesis' "ci" profile)
+fuzz: setup
+	HYPOTHESIS_PROFILE=fuzz $(VPY) -m pytest -n $(JOBS) tests/test_readers.py
 
 # One module's cocotb testbench on one simulator: make sim MODULE=axis_fifo SIM=verilator
 SIM ?= icarus

@@ -178,12 +178,14 @@ def cmd_fit(args) -> int:
 def cmd_view(args) -> int:
     from .apps import io, mesh
 
+    offscreen = bool(args.png) or not mesh.has_display()
+    png = (Path(args.png) if args.png else Path(args.map).with_suffix(".png")) if offscreen else None
+    if png:
+        outputs.preflight(png, inputs=[args.map, args.points])
     p = io.read_gmm(args.map)
     pts = io.load_cloud(args.points, drop_invalid=True) if args.points else None
     mesh.up_vector(args.up)
-    if args.png or not mesh.has_display():
-        png = Path(args.png) if args.png else Path(args.map).with_suffix(".png")
-        outputs.preflight(png, inputs=[args.map, args.points])
+    if png:
         w, h = args.size
         with io.Outputs([png]) as out:
             out.file(png, lambda tmp: mesh.render_png(tmp, p, pts, args.sigma, (w, h), up=args.up))

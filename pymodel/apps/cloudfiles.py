@@ -162,6 +162,8 @@ def _ply_layout(data: bytes, what: str) -> tuple[int, str, _Element, bytes | np.
                                          f"{rows[i][:60].decode(errors='replace')!r}") from None
                     vrows.append(rows[i])
                 i += 1
+        if body.rstrip(b" \t\r") and not body.rstrip(b" \t\r").endswith(b"\n"):
+            raise InputError(f"{what}: the last row has no end of line (cut off in the middle of a number?)")
         extra = sum(1 for row in rows[i:] if row.strip())
         if extra:
             raise InputError(f"{what}: the body has {extra} row(s) more than the header declares "
@@ -169,7 +171,7 @@ def _ply_layout(data: bytes, what: str) -> tuple[int, str, _Element, bytes | np.
         if vert.fixed:  # ASCII values as written, in float64 (not rounded to the declared type)
             return vert.count, fmt, vert, np.asarray(vals, np.float64).reshape(vert.count, len(vert.props))
         return vert.count, fmt, vert, b"\n".join(vrows) + b"\n"
-    # binary: walk the elements up to the vertex list; the rest only where it is fixed-size
+    # binary: walk every element (a miscounted vertex list would otherwise eat into the next element's bytes)
     end = "<" if fmt == "binary_little_endian" else ">"
     pos, span = 0, None
     for e in elems:
@@ -181,13 +183,13 @@ def _ply_layout(data: bytes, what: str) -> tuple[int, str, _Element, bytes | np.
                 raise InputError(f"{what}: the header says {e.count} {e.name} records ({need} bytes), the body "
                                  f"holds {have} (truncated?)")
             pos += need
-        elif span is None:
-            pos = _walk_list_element(body, pos, e, end, what)
         else:
-            return vert.count, fmt, vert, body[span[0]:span[1]]  # a face list after the vertices: not needed
+            pos = _walk_list_element(body, pos, e, end, what)
         if e is vert:
             span = (before, pos)
-    if elems[-1].fixed and (len(body) - pos) // max(elems[-1].row_bytes, 1):
+    last = elems[-1]
+    least = last.row_bytes if last.fixed else sum(PLY_TYPES[c or t] for _n, t, c in last.props)
+    if len(body) - pos >= max(least, 1):
         raise InputError(f"{what}: the body holds {len(body) - pos} bytes more than the header declares "
                          f"({', '.join(f'{e.count} {e.name}' for e in elems)})")
     return vert.count, fmt, vert, body[span[0]:span[1]]
@@ -219,18 +221,41 @@ def read_ply(data: bytes, what: str) -> np.ndarray:
 
 
 def _walk_list_element(body: bytes, pos: int, e: _Element, end: str, what: str) -> int:
+    """The offset after element ``e``'s records (their list lengths read from the body). Records of
+    one size throughout (a triangle mesh's faces) are checked at once; others one by one."""
+    if e.count == 0:
+        return pos
+    lists = [i for i, q in enumerate(e.props) if q[2] is not None]
+    if len(lists) == 1:  # one list property: if the records are all as long as the first, check it at once
+        li, ctyp = lists[0], e.props[lists[0]][2]
+        size = _record_size(body, pos, e, end, what)
+        if pos + size * e.count <= len(body):
+            lead = sum(PLY_TYPES[t] for _n, t, _c in e.props[:li])  # the list length's offset in a record
+            recs = np.frombuffer(body, dtype=np.uint8, count=size * e.count, offset=pos).reshape(e.count, size)
+            cnt = recs[:, lead:lead + PLY_TYPES[ctyp]].copy().view(end + PLY_NP[ctyp])[:, 0]
+            if np.all(cnt == cnt[0]):  # every record then has the first's size, by induction over records
+                return pos + size * e.count
     for r in range(e.count):
-        for _name, typ, ctyp in e.props:
-            if ctyp is None:
-                pos += PLY_TYPES[typ]
-                continue
-            if pos + PLY_TYPES[ctyp] > len(body):
-                raise InputError(f"{what}: {e.name} record {r + 1}: the body ends (truncated?)")
-            cnt = int(np.frombuffer(body, dtype=end + PLY_NP[ctyp], count=1, offset=pos)[0])
-            pos += PLY_TYPES[ctyp] + cnt * PLY_TYPES[typ]
-        if pos > len(body):
-            raise InputError(f"{what}: {e.name} record {r + 1}: the body ends (truncated?)")
+        pos += _record_size(body, pos, e, end, what, r)
     return pos
+
+
+def _record_size(body: bytes, pos: int, e: _Element, end: str, what: str, r: int = 0) -> int:
+    """The size in bytes of element ``e``'s record at ``pos`` (its list lengths read from the body)."""
+    start = pos
+    for _name, typ, ctyp in e.props:
+        if ctyp is None:
+            pos += PLY_TYPES[typ]
+            continue
+        if pos + PLY_TYPES[ctyp] > len(body):
+            raise InputError(f"{what}: {e.name} record {r + 1}: the body ends (truncated?)")
+        cnt = int(np.frombuffer(body, dtype=end + PLY_NP[ctyp], count=1, offset=pos)[0])
+        if cnt < 0:
+            raise InputError(f"{what}: {e.name} record {r + 1}: a negative list length")
+        pos += PLY_TYPES[ctyp] + cnt * PLY_TYPES[typ]
+    if pos > len(body):
+        raise InputError(f"{what}: {e.name} record {r + 1}: the body ends (truncated?)")
+    return pos - start
 
 
 # ------------------------------------------------------------------ PCD
@@ -289,6 +314,8 @@ def _pcd_layout(data: bytes, what: str) -> dict:
     body = data[off:]
     row = sum(s * c for s, c in zip(sizes, counts, strict=True))
     if kind == "ascii":
+        if body.rstrip(b" \t\r") and not body.rstrip(b" \t\r").endswith(b"\n"):
+            raise InputError(f"{what}: the last row has no end of line (cut off in the middle of a number?)")
         rows = [r for r in body.split(b"\n") if r.strip()]
         if len(rows) != points:
             raise InputError(f"{what}: POINTS says {points}, the body has {len(rows)} rows")

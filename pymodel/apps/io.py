@@ -416,8 +416,8 @@ class Outputs:
             if key in seen:
                 raise InputError(f"{t}: given as two outputs")
             seen.add(key)
-            check_target(t)
             check_not_input(t, inputs)
+            check_target(t)
         self.staged: list[tuple[Path, Path]] = []
 
     def _tmp(self, target: Path) -> Path:

@@ -176,6 +176,7 @@ DATA_SCENES = {
     "bunny": "stanford_bunny/reconstruction/bun_zipper.ply",
     "tum-fr3": TUM_FR3,
     "pcl-office": "pcl_indoor_depth/office1.pcd",
+    "pcl-room-scan": "pcl_indoor_depth/room_scans/room_scan1.pcd",  # a 360-degree laser scan, ~30 m wide
 }
 
 

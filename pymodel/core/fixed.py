@@ -95,17 +95,38 @@ def choose_g_frac(pr: Preset, fp: FixedParams, rule: str = "sigma1") -> int:
     """The PS's per-pass choice of g's fractional length (register G_SHIFT = f_A + f_Phi - g_frac).
 
     sigma1 (the spec's rule): Eq. 10 over the g each live component gives a point one
-    standard deviation away on every axis. peak: the same at the centre. preset: the
+    standard deviation away on every axis. sigma1-cover (a candidate, measured by `game calibrate
+    --rules`): the same, raised where needed so that none of those g rounds to 0
+    (:func:`g_frac_cover`). peak: the same at the centre. preset: the
     fixed value in spec.json (what a design without the register would use).
     """
     lo, hi = g_frac_range(pr, fp)
     if rule == "preset":
         return min(max(pr.f_g, lo), hi)
-    u = {"sigma1": 1, "peak": 0}[rule]
+    u = {"sigma1": 1, "sigma1-cover": 1, "peak": 0}[rule]
     vals = g_probe_values(pr, fp, u)
     if vals.size == 0:
         return min(max(pr.f_g, lo), hi)
-    return choose_fl(vals, pr.bw_g, signed=False, candidates=range(lo, hi + 1))
+    fl = choose_fl(vals, pr.bw_g, signed=False, candidates=range(lo, hi + 1))
+    if rule == "sigma1-cover":
+        fl = max(fl, g_frac_cover(pr, fp))
+    return min(max(fl, lo), hi)
+
+
+def g_frac_cover(pr: Preset, fp: FixedParams) -> int:
+    """The smallest g fraction at which no live component's g at |u| = 1 on every axis rounds to 0:
+    with P_k = A_k * Phi(1,1,1) (exact integers), g = rnd(P_k, sh_g) >= 1 exactly when
+    sh_g <= bitlen(P_k), so the fraction is f_A - a + f_Phi - bitlen(min_k P_k) (docs/numerics.md
+    section 8). Eq. 10 alone weighs absolute errors, so where the live components' probes span more
+    than g's 16 bits (16-bit RStd on a wide scan: 29 bits measured) it keeps the heavy, narrow ones
+    and rounds the broad, light ones to 0, and their points go far."""
+    lut = phi_lut(pr.name)
+    ph = int(lut[1 << pr.lut_index_frac])
+    big = int(rshift_round(rshift_round(ph * ph, pr.bw_phi) * ph, pr.bw_phi))
+    probes = [int(a) * big for a, w in zip(amplitude(pr, fp), fp.w, strict=True) if w > 0 and a > 0]
+    if not probes or big == 0:
+        return g_frac_range(pr, fp)[0]
+    return a_frac(pr, fp) + pr.f_Phi - min(probes).bit_length()
 
 
 def km_fixed_params(pr: Preset, mu_grid: np.ndarray, km_shift=(0, 0, 0)) -> FixedParams:

@@ -40,7 +40,13 @@ LL_TOL_COARSE = {"exp2": 0.1, "exp5": 0.3}  # K <= 8
 # the fixed-point model itself (which the RTL equals bit for bit) is far from its yardstick on these:
 # none since the grid and floor rules of spec version 2 (docs/numerics.md sections 1, 2, 8), which
 # closed the TUM fr3 frame (Exp5: -55 nat) and the PCL office scan (Exp2: -1.14 nat)
-KNOWN_GAPS: dict[str, str] = {}
+KNOWN_GAPS: dict[str, str] = {
+    "pcl-room-scan-k128-exp2": "16-bit RStd on a 30 m laser scan: the live components' g at one sigma span 29 "
+                               "bits, Eq. 10 keeps the heavy narrow ones and rounds the broad ones to 0, and 47 % "
+                               "of the points go far (docs/numerics.md section 8)",
+    "pcl-room-scan-k128-exp5": "the 8-bit grid of a 30 m scan (cells of 0.12 x 0.06 x 0.016 m): "
+                               "13 % of the points in crowded cells",
+}
 
 
 def ll_tol(c: "Case") -> float:
@@ -97,6 +103,8 @@ def cases(quick: bool = False) -> list[Case]:
             Case("tum-fr3-30k-k128-exp5", "tum-fr3", 30_000, 128, "exp5", "verilator"),
             Case("pcl-office-50k-k32-exp2", "pcl-office", 50_000, 32, "exp2", "verilator"),
             Case("pcl-office-50k-k32-exp5", "pcl-office", 50_000, 32, "exp5", "verilator"),
+            Case("pcl-room-scan-k128-exp2", "pcl-room-scan", 120_000, 128, "exp2", "verilator"),
+            Case("pcl-room-scan-k128-exp5", "pcl-room-scan", 120_000, 128, "exp5", "verilator"),
             Case("tum-odo-f07-k128-exp5", "tum-odo", 30_000, 128, "exp5", "verilator", frame=7),
         ]
         big += [Case(f"tum-odo-f{i:02d}-k128-exp5-model", "tum-odo", 30_000, 128, "exp5", "model", frame=i)
