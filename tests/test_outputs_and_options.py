@@ -211,3 +211,26 @@ def test_a_cloud_far_from_the_origin_fits_as_at_the_origin(backend):
         i0, i = np.lexsort(m0.means.T), np.lexsort((m.means - o).T)
         assert np.allclose(m.covariances[i], m0.covariances[i0], rtol=1e-6, atol=0), off
         assert abs(m.log_likelihood(base + o) / ll0 - 1) < 1e-6, off
+
+
+def test_maps_far_from_the_origin_register_as_at_the_origin():
+    """D2D registration of two maps at survey offsets, 4 degrees and 3 cm apart about their centre:
+    the transform found carries the source as it does at the origin (before, at 1e3 m BFGS stopped
+    at once, a rotation about the origin moving the map by tens of metres, and said it converged)."""
+    from pymodel.apps import register
+
+    rng = np.random.default_rng(1)
+    pts = np.concatenate([rng.uniform([0, 0, 0], [1, 1, 0], (1500, 3)), rng.uniform([0, 0, 0], [1, 0, 0.6], (1500, 3)),
+                          rng.uniform([0, 0, 0], [0, 1, 0.6], (1500, 3))]) + rng.normal(0, 0.005, (4500, 3))
+    m = fit(pts, 12, backend="float", km_iters=5, em_iters=10)
+    th = np.deg2rad(4.0)
+    R = np.array([[np.cos(th), -np.sin(th), 0], [np.sin(th), np.cos(th), 0], [0, 0, 1]])
+    for off in (0.0, 1e3, 5e5):
+        o = np.array([off, 0.7 * off, 0.0])
+        tgt = register.Mixture(w=m.weights, mu=m.means + o, cov=np.stack([np.diag(v) for v in m.covariances]))
+        c = o + 0.5
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R, c - R @ c + np.array([0.03, -0.02, 0.01])
+        r = register.register(tgt.transformed(np.linalg.inv(T)), tgt)
+        assert r.success and register.rotation_error_deg(r.T, T) < 1e-4, off  # arccos near 1: 1e-4 deg ~ 1e-12
+        assert np.linalg.norm(r.T[:3, :3] @ c + r.T[:3, 3] - (T[:3, :3] @ c + T[:3, 3])) < 1e-5, off

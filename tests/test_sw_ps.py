@@ -129,3 +129,26 @@ def test_whole_fit_on_real_clouds(cref, monkeypatch, request, cloud, name, k):
         assert a.equal(b), f"pass {i}"
     for f in ("pi", "mu", "var"):
         assert same_bits(getattr(ref.params, f), getattr(got.params, f)), f
+
+
+def test_g_fraction_raised_where_eq10_leaves_a_component_at_zero(cref):
+    """Exp2 (16-bit RStd): a heavy, narrow component and a light, broad one whose g at one sigma lie
+    24 bits apart. Eq. 10 alone rounds the broad one's to 0; the spec's rule takes the smallest
+    fraction at which it is 1 code (docs/numerics.md section 8), in C as in Python; where the probes
+    fit in g's bits the raise changes nothing."""
+    from pymodel.core import ip
+
+    pr = spec.preset("exp2")
+    wide = Params(pi=np.array([0.9, 0.1]), mu=np.array([[0.0, 0, 0], [5000.0, 0, 0]]),
+                  var=np.array([[1.0, 1.0, 1.0], [16384.0] * 3]))
+    fp = fixed.quantize_params(pr, wide)
+    plain = fixed.choose_g_frac(pr, fp, "sigma1-eq10")
+    assert fp.g_frac == fixed.g_frac_cover(pr, fp) > plain
+    probe = fixed.g_probe_values(pr, fp, 1)
+    g_at = [int(ip.rshift_round(int(round(v * 2.0 ** (ip.a_frac(pr, fp) + pr.f_Phi))), ip.g_shift(pr, fp)))
+            for v in probe]
+    assert min(g_at) == 1 and max(g_at) > pr.g_max  # the broad one just covered, the narrow one saturates
+    assert fp.same_as(cref.quantize_params(pr, wide))
+    near = Params(pi=np.array([0.6, 0.4]), mu=np.zeros((2, 3)), var=np.array([[100.0] * 3, [400.0] * 3]))
+    fq = fixed.quantize_params(pr, near)
+    assert fq.g_frac == fixed.choose_g_frac(pr, fq, "sigma1-eq10") and fq.same_as(cref.quantize_params(pr, near))

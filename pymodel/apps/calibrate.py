@@ -27,7 +27,7 @@ from ..core import fixed, float_ref, ip
 from ..core.quant import Grid, choose_fl
 from ..core.spec import preset, preset_variant
 
-RULES = ("preset", "peak", "sigma1", "sigma1-cover")
+RULES = ("preset", "peak", "sigma1-eq10", "sigma1")
 
 
 def g_real(pr, z: np.ndarray, params: ip.FixedParams) -> np.ndarray:

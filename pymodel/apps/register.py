@@ -160,14 +160,22 @@ def register(source: Params | Mixture, target: Params | Mixture, init: np.ndarra
 
     Starts from ``init``; without one, from the identity rotation and the translation that
     aligns the weighted mean positions of the two maps (right for two views of the same
-    object, wrong for partial overlaps: pass an init there).
+    object, wrong for partial overlaps: pass an init there). The optimisation runs about the
+    target's weighted mean (so maps at survey offsets register as at the origin); the transform
+    returned is in the maps' own coordinates.
     """
     src, tgt = Mixture.of(source), Mixture.of(target)
+    # about the target's centre c (rotations about a point near the maps, not the origin, which may lie
+    # kilometres away in survey coordinates): x' = x - c, and T's translation t <-> t' = R c + t - c
+    c = tgt.w @ tgt.mu
+    src = Mixture(w=src.w, mu=src.mu - c, cov=src.cov)
+    tgt = Mixture(w=tgt.w, mu=tgt.mu - c, cov=tgt.cov)
     if init is None:
         x = np.zeros(6)
         x[3:] = tgt.w @ tgt.mu - src.w @ src.mu
     else:
         x = from_matrix(init)
+        x[3:] = x[3:] + np.asarray(init, np.float64)[:3, :3] @ c - c
     iters = 0
     ok = True
     stages = [(tgt.isoplanar(), src.isoplanar())] if isoplanar else []
@@ -179,7 +187,9 @@ def register(source: Params | Mixture, target: Params | Mixture, init: np.ndarra
     R = Rotation.from_rotvec(x[:3]).as_matrix()
     f, _, _ = _cross(tgt, src, R, x[3:], grad=False)
     score = f / np.sqrt(_self_term(tgt) * _self_term(src))
-    return Result(T=to_matrix(x), score=float(score), iterations=iters, success=ok)
+    T = to_matrix(x)
+    T[:3, 3] = T[:3, 3] - R @ c + c
+    return Result(T=T, score=float(score), iterations=iters, success=ok)
 
 
 def rotation_error_deg(Ta: np.ndarray, Tb: np.ndarray) -> float:

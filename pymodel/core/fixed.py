@@ -95,20 +95,20 @@ def choose_g_frac(pr: Preset, fp: FixedParams, rule: str = "sigma1") -> int:
     """The PS's per-pass choice of g's fractional length (register G_SHIFT = f_A + f_Phi - g_frac).
 
     sigma1 (the spec's rule): Eq. 10 over the g each live component gives a point one
-    standard deviation away on every axis. sigma1-cover (a candidate, measured by `game calibrate
-    --rules`): the same, raised where needed so that none of those g rounds to 0
-    (:func:`g_frac_cover`). peak: the same at the centre. preset: the
+    standard deviation away on every axis, raised where needed so that none of those g rounds to 0
+    (:func:`g_frac_cover`). sigma1-eq10: Eq. 10 alone (the rule before the raise; for `game
+    calibrate --rules`). peak: the same at the centre. preset: the
     fixed value in spec.json (what a design without the register would use).
     """
     lo, hi = g_frac_range(pr, fp)
     if rule == "preset":
         return min(max(pr.f_g, lo), hi)
-    u = {"sigma1": 1, "sigma1-cover": 1, "peak": 0}[rule]
+    u = {"sigma1": 1, "sigma1-eq10": 1, "peak": 0}[rule]
     vals = g_probe_values(pr, fp, u)
     if vals.size == 0:
         return min(max(pr.f_g, lo), hi)
     fl = choose_fl(vals, pr.bw_g, signed=False, candidates=range(lo, hi + 1))
-    if rule == "sigma1-cover":
+    if rule == "sigma1":
         fl = max(fl, g_frac_cover(pr, fp))
     return min(max(fl, lo), hi)
 

@@ -221,7 +221,8 @@ int game_quantize_params(const game_preset_t *pr, int k, const double *pi, const
         out->a_shift = sh;
     }
 
-    /* g's fraction (rule "sigma1"): Eq. 10 over the g of every live component at |u| = 1 on each axis */
+    /* g's fraction (rule "sigma1"): Eq. 10 over the g of every live component at |u| = 1 on each axis,
+       raised where needed so that none of those g rounds to 0 */
     {
         const int a_frac = pr->f_a - applied_a_shift(pr, out->a_shift);
         const int hi = a_frac + pr->f_big_phi, lo = hi - (pr->bw_a + pr->bw_big_phi - 1);
@@ -252,7 +253,21 @@ int game_quantize_params(const game_preset_t *pr, int k, const double *pi, const
                 have = 1;
             }
         }
-        out->g_frac = best;
+        /* raised where needed so that no live component's probe g rounds to 0: with P = A * Phi(1,1,1),
+           rnd(P, sh_g) >= 1 exactly when sh_g <= bit_length(P) */
+        if (big > 0) {
+            uint64_t least = 0;
+            int cover;
+            for (c = 0; c < k; c++) {
+                const uint64_t prod = amplitude(pr, out, c) * (uint64_t)big;
+                if (out->w[c] > 0 && prod > 0 && (least == 0 || prod < least)) {
+                    least = prod;
+                }
+            }
+            cover = a_frac + pr->f_big_phi - bit_length(least);
+            best = best > cover ? best : cover;
+        }
+        out->g_frac = best < lo ? lo : (best > hi ? hi : best);
     }
     return GAME_OK;
 }
