@@ -234,3 +234,13 @@ def test_maps_far_from_the_origin_register_as_at_the_origin():
         r = register.register(tgt.transformed(np.linalg.inv(T)), tgt)
         assert r.success and register.rotation_error_deg(r.T, T) < 1e-4, off  # arccos near 1: 1e-4 deg ~ 1e-12
         assert np.linalg.norm(r.T[:3, :3] @ c + r.T[:3, 3] - (T[:3, :3] @ c + T[:3, 3])) < 1e-5, off
+
+
+def test_register_of_maps_that_do_not_overlap_is_not_a_success(tmp_path, capfd):
+    """Extreme but finite maps (covariances of 1e300 and 1e-300 m^2): the densities overflow and the
+    score is 0; that is reported as NOT converged (exit 1), with no numpy warning on stderr."""
+    (tmp_path / "huge.gmm").write_text("0,0,0,1e300,0,0,0,1e300,0,0,0,1e300,0.5\n"
+                                       "1,0,0,1e-300,0,0,0,1e-300,0,0,0,1e-300,0.5\n")
+    (tmp_path / "one.gmm").write_text("0,0,0,1,0,0,0,1,0,0,0,1,1\n")
+    rc, out, err = run(["register", tmp_path / "huge.gmm", tmp_path / "one.gmm"], capfd)
+    assert rc == 1 and "NOT converged" in out and err == "", (rc, out, err)

@@ -181,14 +181,18 @@ def register(source: Params | Mixture, target: Params | Mixture, init: np.ndarra
     stages = [(tgt.isoplanar(), src.isoplanar())] if isoplanar else []
     stages.append((tgt, src))
     for tg, sr in stages:
-        r = minimize(objective, x, args=(tg, sr), jac=True, method="BFGS",
-                     options={"maxiter": max_iter, "gtol": 1e-9})
+        with np.errstate(over="ignore", under="ignore", divide="ignore", invalid="ignore"):
+            r = minimize(objective, x, args=(tg, sr), jac=True, method="BFGS",
+                         options={"maxiter": max_iter, "gtol": 1e-9})
         x, iters, ok = r.x, iters + int(r.nit), bool(r.success) or r.status == 2
     R = Rotation.from_rotvec(x[:3]).as_matrix()
-    f, _, _ = _cross(tgt, src, R, x[3:], grad=False)
-    score = f / np.sqrt(_self_term(tgt) * _self_term(src))
+    with np.errstate(over="ignore", under="ignore", divide="ignore", invalid="ignore"):
+        f, _, _ = _cross(tgt, src, R, x[3:], grad=False)
+        score = f / np.sqrt(_self_term(tgt) * _self_term(src))
     T = to_matrix(x)
     T[:3, 3] = T[:3, 3] - R @ c + c
+    # no overlap to speak of (a score of 0, or one that over- or underflowed) is no success
+    ok = ok and bool(np.isfinite(score) and score > 0 and np.all(np.isfinite(T)))
     return Result(T=T, score=float(score), iterations=iters, success=ok)
 
 

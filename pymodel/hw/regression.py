@@ -42,8 +42,9 @@ LL_TOL_COARSE = {"exp2": 0.1, "exp5": 0.3}  # K <= 8
 # closed the TUM fr3 frame (Exp5: -55 nat) and the PCL office scan (Exp2: -1.14 nat)
 KNOWN_GAPS: dict[str, str] = {
     "pcl-room-scan-k128-exp2": "16-bit RStd on a 30 m laser scan: the live components' g at one sigma span 29 "
-                               "bits, Eq. 10 keeps the heavy narrow ones and rounds the broad ones to 0, and 47 % "
-                               "of the points go far (docs/numerics.md section 8)",
+                               "bits, more than g's 16; since the cover of docs/numerics.md section 8 none rounds "
+                               "to 0 (Exp2 from -1.06 to -0.20 nat, ahead of Exp5), but the heaviest saturate "
+                               "near their centres",
     "pcl-room-scan-k128-exp5": "the 8-bit grid of a 30 m scan (cells of 0.12 x 0.06 x 0.016 m): "
                                "13 % of the points in crowded cells",
 }
