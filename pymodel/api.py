@@ -167,7 +167,17 @@ def fit(points, k: int = 128, *, backend: str = "fixed", preset: str | None = No
     """
     from . import mapping
     from .apps import io
+    from .core.errors import InputError
 
+    # the arguments load_points and filter_to would otherwise name by their CLI flags
+    if n is not None:
+        mapping.check_int(n, "n", 1)
+    if max_depth is not None and (isinstance(max_depth, bool) or not isinstance(max_depth, (int, float))
+                                  or not (max_depth > 0 and np.isfinite(max_depth))):
+        raise InputError(f"max_depth must be a positive depth in metres, got {max_depth!r}")
+    for name, flag in (("drop_invalid", drop_invalid), ("skip_bad_rows", skip_bad_rows)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise InputError(f"{name} must be True or False, got {flag!r}")
     if isinstance(points, (str, os.PathLike)):
         source = source or str(points)
         pts = mapping.load_points(str(points), None, n, seed, camera, drop_invalid, max_depth, skip_bad_rows)

@@ -164,6 +164,10 @@ def test_the_api_names_its_parameters_and_checks_types():
         fit(pts, 2, em_iters=2.5)
     with pytest.raises(InputError, match="^preset exp5 is a fixed-point preset"):
         fit(pts, 2, backend="float", preset="exp5")
+    for kw, word in ((dict(n=0), "^n must be >= 1"), (dict(n=5.5), "^n must be an integer"),
+                     (dict(max_depth=-1.0), "^max_depth must be"), (dict(drop_invalid="yes"), "^drop_invalid must be")):
+        with pytest.raises(InputError, match=word):
+            fit(pts, 2, backend="float", **kw)
 
 
 def test_gmm_weights_are_checked_on_load_and_on_save(tmp_path):
