@@ -37,16 +37,15 @@ from .. import paths
 
 LL_TOL = {"exp2": 0.05, "exp5": 0.2}
 LL_TOL_COARSE = {"exp2": 0.1, "exp5": 0.3}  # K <= 8
-# the fixed-point model itself (which the RTL equals bit for bit) is far from its yardstick on these:
-# none since the grid and floor rules of spec version 2 (docs/numerics.md sections 1, 2, 8), which
-# closed the TUM fr3 frame (Exp5: -55 nat) and the PCL office scan (Exp2: -1.14 nat)
+# the fixed-point model itself (which the RTL equals bit for bit) is far from its yardstick on these
+# (the grid and floor rules of spec version 2, docs/numerics.md sections 1, 2, 8, closed the TUM fr3
+# frame's -55 nat at Exp5 and the PCL office scan's -1.14 at Exp2; the g cover of section 8 took the
+# wide laser scan at Exp2 from -1.06 to -0.20, still outside Exp2's 0.05)
 KNOWN_GAPS: dict[str, str] = {
     "pcl-room-scan-k128-exp2": "16-bit RStd on a 30 m laser scan: the live components' g at one sigma span 29 "
                                "bits, more than g's 16; since the cover of docs/numerics.md section 8 none rounds "
                                "to 0 (Exp2 from -1.06 to -0.20 nat, ahead of Exp5), but the heaviest saturate "
                                "near their centres",
-    "pcl-room-scan-k128-exp5": "the 8-bit grid of a 30 m scan (cells of 0.12 x 0.06 x 0.016 m): "
-                               "13 % of the points in crowded cells",
 }
 
 
